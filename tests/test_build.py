@@ -55,10 +55,14 @@ def test_start_value_overrides_become_the_defaults(tmp_path):
 
     md = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
     assert float(md["reservoirVolume"].start) == 0.1 and md["useTestedSet"].start == "true"
-    header = zipfile.ZipFile(fmu).read("sources/unit_variables.h").decode()
-    assert "0.1," in header
+    start_values = zipfile.ZipFile(fmu).read("sources/unit_start_values.c").decode()
+    assert "0.1," in start_values
     base = build_unit("AirSpring", tmp_path / "base")
     assert read_model_description(str(fmu)).guid != read_model_description(str(base)).guid
+    # only the start values' file differs, so a rebuild compiles that alone and reuses the other objects
+    tuned, plain = zipfile.ZipFile(fmu), zipfile.ZipFile(base)
+    differing = {n for n in tuned.namelist() if n.startswith("sources/") and tuned.read(n) != plain.read(n)}
+    assert differing == {"sources/unit_start_values.c"}
 
 
 def test_default_unit_carries_the_default_scenario_and_as_printed_does_not(tmp_path, air_spring_fmu):

@@ -21,24 +21,25 @@ static int hertz_shape(double A, double B, HertzShape *s) {
     double alpha = Ry / Rx;
     s->swapped = alpha < 1.0;
     if (s->swapped) alpha = 1.0 / alpha;
-    s->k = pow(alpha, 2.0 / PI);
+    double log_alpha = log(alpha);
+    s->k = exp(2.0 / PI * log_alpha); /* alpha^(2/pi), sharing the logarithm with F */
     s->E = 1.0 + (PI / 2.0 - 1.0) / alpha;
-    s->F = PI / 2.0 + (PI / 2.0 - 1.0) * log(alpha);
+    s->F = PI / 2.0 + (PI / 2.0 - 1.0) * log_alpha;
     s->R = 1.0 / (1.0 / Rx + 1.0 / Ry);
     return 1;
 }
 
 static double stiffness(const HertzShape *s, double E_combined) {
     /* invert delta(W): W = pi k E' sqrt((2 E R/9) (delta/F)^3), so W = C delta^1.5 */
-    return PI * s->k * E_combined * sqrt(2.0 * s->E * s->R / 9.0) / pow(s->F, 1.5);
+    return PI * s->k * E_combined * sqrt(2.0 * s->E * s->R / 9.0) / (s->F * sqrt(s->F));
 }
 
 int hertz_contact(double A, double B, double E_combined, double N, HertzContact *out) {
     HertzShape s;
     if (!hertz_shape(A, B, &s) || !(E_combined > 0)) return 0;
     double W = N > 0 ? N : 0.0;
-    double Dlong = 2.0 * cbrt(6.0 * s.k * s.k * s.E * W * s.R / (PI * E_combined));
     double Dshort = 2.0 * cbrt(6.0 * s.E * W * s.R / (PI * s.k * E_combined));
+    double Dlong = s.k * Dshort; /* D_y / D_x = k */
     /* long axis across the direction of the larger radius: along y unless swapped */
     out->a = 0.5 * (s.swapped ? Dlong : Dshort);
     out->b = 0.5 * (s.swapped ? Dshort : Dlong);
@@ -49,7 +50,7 @@ int hertz_contact(double A, double B, double E_combined, double N, HertzContact 
 double hertz_force(double A, double B, double E_combined, double delta) {
     HertzShape s;
     if (!(delta > 0) || !hertz_shape(A, B, &s) || !(E_combined > 0)) return 0.0;
-    return stiffness(&s, E_combined) * pow(delta, 1.5);
+    return stiffness(&s, E_combined) * delta * sqrt(delta);
 }
 
 /* Kalker's table (Kalker 1967; as reproduced in Kalker 1990 and Garg & Dukkipati 1984) at nu = 0, 0.25, 0.5 for

@@ -1,8 +1,9 @@
 """One GA individual's fitness: its air suspension set in a rebuilt AirSpring unit, the scenario run, Wz.
 
 ``evaluate(genome, scenario_path, overrides)`` runs in a worker process (or a Dask worker): it rebuilds
-``AirSpring.fmu`` with the set as its start values (lxml, then fmpy's validation of the packaged description),
-runs the scenario with it and returns plain data. ``FitnessCache`` keeps every result under a key of the genome
+``AirSpring.fmu`` with the set as its start values (lxml, then fmpy's validation of the packaged description against
+the FMI 2.0 schema and of its model structure; the variable names, the same as the base unit's, were checked when
+that was built and validated), runs the scenario with it and returns plain data. ``FitnessCache`` keeps every result under a key of the genome
 and of everything else the result depends on (the scenario as loaded, the units' sources, this package's code),
 so that a repeated individual is never simulated twice, in one run or across runs.
 """
@@ -43,7 +44,8 @@ def context_key(scenario_path: str | Path, overrides: list[str]) -> str:
 
 def evaluate(genome: str, scenario_path: str, overrides: list[str]) -> dict:
     """Wz of the scenario with the genome's air suspension set (plain data; errors are raised)."""
-    from fmpy.validation import validate_fmu
+    from fmpy import read_model_description
+    from fmpy.model_description import ValidationError
 
     from .build import build_unit
     from .scenario import load_scenario
@@ -55,9 +57,10 @@ def evaluate(genome: str, scenario_path: str, overrides: list[str]) -> dict:
     with tempfile.TemporaryDirectory(prefix="railcosim-ga-") as tmp:
         tmp = Path(tmp)
         fmu = build_unit("AirSpring", tmp, start_values=values)
-        problems = validate_fmu(str(fmu))
-        if problems:
-            raise RuntimeError(f"the rebuilt AirSpring for {genome} does not validate: {problems}")
+        try:
+            read_model_description(str(fmu), validate=True, validate_model_structure=True)
+        except ValidationError as e:
+            raise RuntimeError(f"the rebuilt AirSpring for {genome} does not validate: {e.problems}") from None
         sets = [f"air_spring.{k}={v!r}" for k, v in values.items()]
         summary = run_scenario(load_scenario(scenario_path, list(overrides) + sets), tmp / "run",
                                show_progress=False, fmus={"AirSpring": fmu}, artifacts=False)
@@ -147,8 +150,13 @@ class Evaluator:
             return [_attempt(g, self.scenario_path, self.overrides) for g in genomes]
         if self._pool is None:
             import multiprocessing
+            import os
             from concurrent.futures import ProcessPoolExecutor
 
+            # one thread of numerical libraries per worker: an evaluation is a single-threaded C loop, and idle
+            # BLAS threads spinning beside it take the other worker's core (set before the workers start)
+            for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+                os.environ.setdefault(var, "1")
             self._pool = ProcessPoolExecutor(max_workers=self.workers,
                                              mp_context=multiprocessing.get_context("spawn"))
         return list(self._pool.map(_attempt, genomes, *args))

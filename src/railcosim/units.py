@@ -2,10 +2,15 @@
 
 Names are resolved to value references once; values are passed in preallocated ctypes arrays, so a step costs the
 FMI calls and little more. Any FMI 2.0 CS FMU works, ours or a foreign one.
+
+An FMU file is read and unpacked once per process, however many instances of it are opened (the FMI 2.0 way: one
+loaded binary, many instances): the four wheelsets of a car share one unpacked ``TrackContact``, and a GA worker
+unpacks the units it keeps once for all its evaluations. A changed file (other size, time or inode) is unpacked anew.
 """
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import shutil
 import tempfile
@@ -20,6 +25,47 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, f
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2ValueReference)
 
 __all__ = ["UnitError", "Unit", "Ports"]
+
+
+@dataclass
+class _Unpacked:
+    model_description: object
+    directory: Path
+    users: int = 0
+
+
+_UNPACKED: dict[tuple, _Unpacked] = {}
+_IDLE_KEPT = 8  # unpacked FMUs without instances kept for reuse; older ones are removed
+
+
+def _acquire(path: Path) -> _Unpacked:
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
+    entry = _UNPACKED.get(key)
+    if entry is None:
+        md = read_model_description(str(path))
+        if md.coSimulation is None:
+            raise UnitError(f"{path}: not a Co-Simulation FMU (no <CoSimulation> element)")
+        entry = _Unpacked(md, Path(extract(str(path), tempfile.mkdtemp(prefix="railcosim-unit-"))))
+        _UNPACKED[key] = entry
+    else:  # most recently used last
+        _UNPACKED[key] = _UNPACKED.pop(key)
+    entry.users += 1
+    return entry
+
+
+def _release(entry: _Unpacked) -> None:
+    entry.users -= 1
+    idle = [k for k, e in _UNPACKED.items() if e.users <= 0]
+    for key in idle[:max(0, len(idle) - _IDLE_KEPT)]:
+        shutil.rmtree(_UNPACKED.pop(key).directory, ignore_errors=True)
+
+
+@atexit.register
+def _remove_unpacked() -> None:
+    for entry in _UNPACKED.values():
+        shutil.rmtree(entry.directory, ignore_errors=True)
+    _UNPACKED.clear()
 
 
 class UnitError(RuntimeError):
@@ -48,32 +94,33 @@ class Unit:
     model_description: object
     slave: FMU2Slave
     unzip_dir: Path
-    owns_dir: bool
+    _unpacked: _Unpacked | None = None
     log: list[str] = field(default_factory=list)
     time: float = 0.0
 
     @classmethod
-    def open(cls, path: str | Path, instance_name: str = "unit", unzip_dir: str | Path | None = None) -> "Unit":
+    def open(cls, path: str | Path, instance_name: str = "unit") -> "Unit":
         path = Path(path)
-        md = read_model_description(str(path))
-        if md.coSimulation is None:
-            raise UnitError(f"{path}: not a Co-Simulation FMU (no <CoSimulation> element)")
-        owns = unzip_dir is None
-        if unzip_dir is None:
-            unzip_dir = extract(str(path), tempfile.mkdtemp(prefix="railcosim-unit-"))
+        entry = _acquire(path)
+        md = entry.model_description
         unit = cls(path=path, instance_name=instance_name, model_description=md, slave=None,  # type: ignore
-                   unzip_dir=Path(unzip_dir), owns_dir=owns)
+                   unzip_dir=entry.directory, _unpacked=entry)
         unit._vars = {v.name: v for v in md.modelVariables}
-        unit.slave = FMU2Slave(guid=md.guid, unzipDirectory=str(unzip_dir),
-                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        try:
+            unit.slave = FMU2Slave(guid=md.guid, unzipDirectory=str(entry.directory),
+                                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        except Exception:
+            _release(entry)
+            raise
         # fmpy's wrappers raise on a bad status without the unit's log; the raw ctypes functions, which fmpy has
         # given their signatures, return the status so that errors carry the log and the time
         unit._dll = unit.slave.dll
         try:
             unit.slave.instantiate(loggingOn=False, callbacks=unit._callbacks())
         except Exception:
-            if owns:
-                shutil.rmtree(unzip_dir, ignore_errors=True)
+            unit.slave.freeLibrary()
+            unit.slave = None
+            _release(entry)
             log = "\n  ".join(unit.log) or "(the unit logged nothing)"
             raise UnitError(f"{path.name}: fmi2Instantiate failed for '{instance_name}'; its log:\n  {log}") from None
         return unit
@@ -195,8 +242,7 @@ class Unit:
                 self.slave.freeInstance()
             finally:
                 self.slave = None
-                if self.owns_dir:
-                    shutil.rmtree(self.unzip_dir, ignore_errors=True)
+                _release(self._unpacked)
 
     def __enter__(self) -> "Unit":
         return self

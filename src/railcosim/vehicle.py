@@ -112,9 +112,10 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
     signals = {}
     names = {"vertical": "vertical", "alignment": "alignment", "cross_level": "crossLevel", "gauge": "gauge"}
     for key, offset in offsets.items():
+        history = _History(track, speed, offset, start)
         for q, port in names.items():
-            signals[f"{key}.{port}"] = _signal(track, speed, offset, start, ramp, q, rate=False)
-            signals[f"{key}.{port}Rate"] = _signal(track, speed, offset, start, ramp, q, rate=True)
+            signals[f"{key}.{port}"] = _signal(history, ramp, q, rate=False)
+            signals[f"{key}.{port}Rate"] = _signal(history, ramp, q, rate=True)
             connections.append(Connection(f"track.{key}.{port}", f"wheelset{key}.track.{port}"))
             connections.append(Connection(f"track.{key}.{port}Rate", f"wheelset{key}.track.{port}Rate"))
     record = sorted({ref for ref, _ in SENSORS.values()} | {
@@ -134,13 +135,28 @@ def _default(unit: str, name: str) -> float:
     return float(default_start_values(unit).get(name, read_unit(unit).variable(name).start))
 
 
-def _signal(track, speed: float, offset: float, start: float, ramp: float, quantity: str, rate: bool):
-    """The irregularity (or its rate) a wheelset *offset* behind the first meets, faded in over *ramp* seconds so
-    that the run starts from the static position without a jump."""
-    from .track import time_history
+class _History:
+    """What one wheelset meets (``track.time_history``), computed once for the eight signals that read it."""
+
+    def __init__(self, track, speed: float, offset: float, start: float):
+        self.track, self.speed, self.offset, self.start = track, speed, offset, start
+        self._t, self._h = None, None
+
+    def at(self, t: np.ndarray):
+        from .track import time_history
+
+        if self._t is None or self._t.shape != np.shape(t) or not np.array_equal(self._t, t):
+            self._t = np.array(t, dtype=float)
+            self._h = time_history(self.track, self.speed, self._t, offset_m=self.offset, s_start_m=self.start)
+        return self._h
+
+
+def _signal(history: _History, ramp: float, quantity: str, rate: bool):
+    """The irregularity (or its rate) a wheelset meets, faded in over *ramp* seconds so that the run starts from
+    the static position without a jump."""
 
     def signal(t: np.ndarray) -> np.ndarray:
-        h = time_history(track, speed, t, offset_m=offset, s_start_m=start)
+        h = history.at(t)
         x = getattr(h, quantity)
         if ramp <= 0:
             return getattr(h, f"{quantity}_rate") if rate else x
