@@ -1,12 +1,14 @@
 """Wall time of the GA on the flagship: python benchmarks/ga.py [--generations 400] [--workers 1 2]
 
 Each run starts from an empty fitness cache (in a temporary folder), so the figure is that of a first run; it
-reports the wall time, the simulations run, the fitness requests and the cache hit rate. The issue's goal: the full
-400 x 6 GA under 15 minutes with 2 workers on a 2-core machine."""
+reports the wall time, the simulations run, the fitness requests, the cache hit rate, and the rounds: a generation
+with n simulations on w workers takes ceil(n / w) simulation times, as the next generation needs this one's fitness.
+The issue's goal: the full 400 x 6 GA under 15 minutes with 2 workers on a 2-core machine."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -23,8 +25,8 @@ def main() -> int:
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     p.add_argument("--scenario", default=str(ROOT / "scenarios" / "straight-80kmh.toml"))
     args = p.parse_args()
-    print("| workers | generations | wall (min) | simulations | requests | cache hit rate |")
-    print("|---|---|---|---|---|---|")
+    print("| workers | generations | wall (min) | simulations | requests | cache hit rate | rounds | wall per round (s) |")
+    print("|---|---|---|---|---|---|---|---|")
     for w in args.workers:
         with tempfile.TemporaryDirectory() as tmp:
             env = {**os.environ, "RAILCOSIM_BUILD": str(Path(tmp) / "build")}
@@ -36,8 +38,9 @@ def main() -> int:
             import json
 
             s = json.loads((Path(tmp) / "ga" / "summary.json").read_text())
+        rounds = sum(math.ceil(g["simulated"] / w) for g in s["generations"])
         print(f"| {w} | {args.generations} | {wall / 60:.1f} | {s['simulations_run']} | {s['fitness_requests']} | "
-              f"{s['cache_hit_rate']:.0%} |", flush=True)
+              f"{s['cache_hit_rate']:.0%} | {rounds} | {wall / max(rounds, 1):.2f} |", flush=True)
     return 0
 
 

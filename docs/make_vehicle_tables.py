@@ -1,7 +1,8 @@
 """Regenerate the tables of docs/vehicle_results.md: python docs/make_vehicle_tables.py [OUT_DIR]
 
 Runs the flagship scenario with each air suspension set of the paper's Table 10, the engineering set and the GA
-optimum, and the macro-step study; prints Markdown tables."""
+optimum, the study of the units' own integrator steps and the macro-step study; prints Markdown tables.
+``--steps-only``: the two step studies alone."""
 
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import spearmanr
 
+from railcosim.master import SimulationError
 from railcosim.paths import scenarios_dir
 from railcosim.scenario import load_scenario
 from railcosim.simulate import run_scenario
+from railcosim.units import UnitError
 
 FLAGSHIP = scenarios_dir() / "straight-80kmh.toml"
 # (label, pipe diameter mm, pipe length m, reservoir volume L, the paper's Wz)
@@ -52,6 +55,34 @@ def table10(out: Path) -> None:
     print(f"\nSpearman rank correlation over the six Table 10 sets: {rho:.2f}")
     allp, allm = [r[4] for r in rows], [r[5] for r in rows]
     print(f"over all eight: {spearmanr(allp, allm).statistic:.2f}")
+
+
+# (scenario table, the unit's name in the text, steps tried in s); the finest is the reference
+INTEGRATOR_STEPS = [("track_contact", "TrackContact", (0.1e-3, 0.2e-3, 0.25e-3, 0.5e-3, 1e-3)),
+                    ("bogie", "Bogie", (0.25e-3, 0.5e-3, 1e-3)),
+                    ("air_spring", "AirSpring", (0.05e-3, 0.1e-3))]
+
+
+def integrator_steps(out: Path) -> None:
+    """Error of Wz against each unit's own RK4 step, the other units at the flagship's steps, on the full run."""
+    print("| unit | integrator step (ms) | Wz vertical | error vs finest | Wz lateral | error | stepping (s) |")
+    print("|---|---|---|---|---|---|---|")
+    for table, unit, steps in INTEGRATOR_STEPS:
+        runs = []
+        for h in steps:
+            try:
+                s = run(out / f"{unit}-{h * 1e3:g}", [f'{table}."integrator.stepSize"={h!r}'])
+            except (SimulationError, UnitError) as e:
+                print(f"| {unit} | {h * 1e3:g} | diverged: {str(e).splitlines()[0][:60]}... | | | | |")
+                continue
+            runs.append((h, s))
+            print(f"  {unit} at {h * 1e3:g} ms: Wz {s['wz_vertical_mean']:.5f}", file=sys.stderr)
+        ref = runs[0][1]
+        for h, s in runs:
+            ev = s["wz_vertical_mean"] / ref["wz_vertical_mean"] - 1
+            el = s["wz_lateral_mean"] / ref["wz_lateral_mean"] - 1
+            print(f"| {unit} | {h * 1e3:g} | {s['wz_vertical_mean']:.5f} | {ev:+.3%} | {s['wz_lateral_mean']:.5f} | "
+                  f"{el:+.3%} | {s['stepping_s']:.2f} |")
 
 
 def macro_step(out: Path) -> None:
@@ -113,4 +144,6 @@ if __name__ == "__main__":
     if "--steps-only" not in sys.argv:
         table10(out)
         print()
+    integrator_steps(out)
+    print()
     macro_step(out)

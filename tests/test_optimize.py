@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,6 +102,12 @@ def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):
 SHORT = ["simulation.duration_s=7.0", "simulation.settle_s=2.0"]
 
 
+def _units_written_here() -> list[list[str]]:
+    from railcosim import evaluation
+
+    return [[str(p) for p in files.values()] for files in evaluation._WRITTEN.values()]
+
+
 def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cached(tmp_path):
     from distributed import Client, LocalCluster
 
@@ -116,6 +123,12 @@ def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cache
         with Evaluator(scenario, SHORT, cache, scheduler=client) as evaluate:
             first = evaluate(genomes)
             again = evaluate(genomes)
+        written = client.run(_units_written_here)
+    # the fixed units reached the workers as bytes, written there once per worker, not read from our build
+    assert any(written.values()) and all(len(sets) <= 1 for sets in written.values())
+    build = str(scenarios_dir().parent / "build")
+    assert all(sorted(Path(p).name for p in paths) == ["Bogie.fmu", "Carbody.fmu", "TrackContact.fmu"]
+               and not any(p.startswith(build) for p in paths) for sets in written.values() for paths in sets)
     assert all(first[g]["simulated"] and "error" not in first[g] for g in genomes)
     assert first[genomes[0]]["wz"] == serial[genomes[0]]["wz"]  # the same run, wherever it runs
     assert first[genomes[1]]["wz"] > first[genomes[0]]["wz"]    # set 6 rides worse than the normal set

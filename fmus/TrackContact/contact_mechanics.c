@@ -72,31 +72,35 @@ static const double KALKER_C23[3][KALKER_NODES] = {
     {0.473, 0.603, 0.715, 0.823, 0.929, 1.03, 1.14, 1.25, 1.36, 1.47, 1.59, 1.75, 1.95, 2.23, 2.62, 3.24, 4.32, 6.63, 14.6},
     {0.731, 0.809, 0.889, 0.977, 1.07, 1.18, 1.29, 1.40, 1.51, 1.63, 1.77, 1.94, 2.18, 2.50, 2.96, 3.70, 5.01, 7.89, 18.0}};
 
-static double table_at(const double row[KALKER_NODES], double g) {
-    if (g <= KALKER_RATIO[0]) return row[0];
-    if (g >= KALKER_RATIO[KALKER_NODES - 1]) return row[KALKER_NODES - 1];
+/* the node interval of g (clipped to the table), and g's fraction in it */
+static int table_interval(double g, double *fraction) {
+    if (g <= KALKER_RATIO[0]) g = KALKER_RATIO[0];
+    if (g >= KALKER_RATIO[KALKER_NODES - 1]) g = KALKER_RATIO[KALKER_NODES - 1];
     int k = 1;
-    while (KALKER_RATIO[k] < g) k++;
-    double f = (g - KALKER_RATIO[k - 1]) / (KALKER_RATIO[k] - KALKER_RATIO[k - 1]);
-    return row[k - 1] + f * (row[k] - row[k - 1]);
+    while (k < KALKER_NODES - 1 && KALKER_RATIO[k] < g) k++;
+    *fraction = (g - KALKER_RATIO[k - 1]) / (KALKER_RATIO[k] - KALKER_RATIO[k - 1]);
+    return k;
 }
 
-/* the quadratic through the three tabulated Poisson ratios */
-static double in_nu(const double rows[3][KALKER_NODES], double g, double nu) {
-    double y0 = table_at(rows[0], g), y1 = table_at(rows[1], g), y2 = table_at(rows[2], g);
-    double l0 = (nu - 0.25) * (nu - 0.5) / ((0.0 - 0.25) * (0.0 - 0.5));
-    double l1 = (nu - 0.0) * (nu - 0.5) / ((0.25 - 0.0) * (0.25 - 0.5));
-    double l2 = (nu - 0.0) * (nu - 0.25) / ((0.5 - 0.0) * (0.5 - 0.25));
-    return l0 * y0 + l1 * y1 + l2 * y2;
+/* linear in the ratio, then the quadratic through the three tabulated Poisson ratios */
+static double in_table(const double rows[3][KALKER_NODES], int k, double f, const double lagrange[3]) {
+    double out = 0.0;
+    for (int j = 0; j < 3; j++) out += lagrange[j] * (rows[j][k - 1] + f * (rows[j][k] - rows[j][k - 1]));
+    return out;
 }
 
 void kalker_coefficients(double a_over_b, double nu, double *c11, double *c22, double *c23) {
     if (!(nu >= 0.0)) nu = 0.0;
     if (nu > 0.5) nu = 0.5;
     if (!(a_over_b > 0) || !isfinite(a_over_b)) a_over_b = 1.0;
-    *c11 = in_nu(KALKER_C11, a_over_b, nu);
-    *c22 = in_nu(KALKER_C22, a_over_b, nu);
-    *c23 = in_nu(KALKER_C23, a_over_b, nu);
+    const double lagrange[3] = {(nu - 0.25) * (nu - 0.5) / ((0.0 - 0.25) * (0.0 - 0.5)),
+                                (nu - 0.0) * (nu - 0.5) / ((0.25 - 0.0) * (0.25 - 0.5)),
+                                (nu - 0.0) * (nu - 0.25) / ((0.5 - 0.0) * (0.5 - 0.25))};
+    double f;
+    int k = table_interval(a_over_b, &f);
+    *c11 = in_table(KALKER_C11, k, f, lagrange);
+    *c22 = in_table(KALKER_C22, k, f, lagrange);
+    if (c23) *c23 = in_table(KALKER_C23, k, f, lagrange);
 }
 
 /* Polach (Wear 2005): eps = (pi G a b c_jj)/(4 Q mu) s, F = (2 Q mu/pi)(kA eps/(1 + (kA eps)^2) + atan(kS eps)),

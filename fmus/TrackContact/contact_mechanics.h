@@ -18,7 +18,7 @@ int hertz_contact(double A, double B, double E_combined, double N, HertzContact 
 double hertz_force(double A, double B, double E_combined, double delta);
 
 /* Kalker's linear-theory coefficients c11, c22, c23 for the semi-axis ratio a/b and Poisson's ratio nu (0..0.5),
- * from Kalker's table (a/b = 0.1 ... 10; beyond it the table's end values are held). */
+ * from Kalker's table (a/b = 0.1 ... 10; beyond it the table's end values are held); c23 may be NULL. */
 void kalker_coefficients(double a_over_b, double nu, double *c11, double *c22, double *c23);
 
 typedef struct {

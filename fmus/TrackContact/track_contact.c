@@ -151,8 +151,8 @@ void unit_derivatives(Instance *inst) {
             if (N < 0) N = 0;
             HertzContact h;
             if (N > 0 && hertz_contact(A, B, Ec, N, &h)) {
-                double c11, c22, c23;
-                kalker_coefficients(h.a / h.b, RV(poissonRatio), &c11, &c22, &c23);
+                double c11, c22; /* Polach's force along the creepage needs no spin coefficient c23 */
+                kalker_coefficients(h.a / h.b, RV(poissonRatio), &c11, &c22, NULL);
                 double sx = (dv[0] + V - spin * g.radius) / V;
                 double sy = (dv[1] * t[1] + dv[2] * t[2]) / V;
                 polach_forces(&polach, N, h.a, h.b, G, c11, c22, V, sx, sy, &Fx, &Fy);

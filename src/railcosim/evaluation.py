@@ -6,12 +6,19 @@ the FMI 2.0 schema and of its model structure; the variable names, the same as t
 that was built and validated), runs the scenario with it and returns plain data. ``FitnessCache`` keeps every result under a key of the genome
 and of everything else the result depends on (the scenario as loaded, the units' sources, this package's code),
 so that a repeated individual is never simulated twice, in one run or across runs.
+
+The units an individual does not change (``Bogie``, ``Carbody``, ``TrackContact``) reach the workers as the bytes of
+their FMU files, sent once per worker (a local worker's initializer, or Dask's scatter to every worker) and written
+and unpacked once per worker process; nothing live is pickled. A worker needs this package installed from a clone
+and a C compiler: it rebuilds ``AirSpring`` itself.
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
+import shutil
 import sqlite3
 import tempfile
 import time
@@ -19,9 +26,41 @@ from pathlib import Path
 
 from .genome import decode
 
-__all__ = ["evaluate", "FitnessCache", "context_key", "Evaluator"]
+__all__ = ["evaluate", "FitnessCache", "context_key", "Evaluator", "unit_files"]
 
 GA_KEYS = ("pipeDiameter", "pipeLength", "reservoirVolume")
+FIXED_UNITS = ("Bogie", "Carbody", "TrackContact")  # the same in every evaluation
+
+
+def unit_files(names=FIXED_UNITS) -> dict[str, bytes]:
+    """The built units' FMU files, as bytes to ship to workers."""
+    from .build import ensure_unit
+
+    return {name: ensure_unit(name).read_bytes() for name in names}
+
+
+_SHIPPED: dict[str, bytes] = {}          # what this worker process was given at its start
+_WRITTEN: dict[str, dict[str, Path]] = {}  # digest of shipped units -> where this process wrote them
+
+
+def _receive(files: dict[str, bytes]) -> None:
+    """A local worker's initializer: keep the shipped units for all evaluations of this process."""
+    _SHIPPED.update(files)
+
+
+def _written(files: dict[str, bytes]) -> dict[str, Path]:
+    """The shipped units as FMU files of this process, written once (and so unpacked once: units.Unit)."""
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(files[name]).digest())
+    key = digest.hexdigest()
+    if key not in _WRITTEN:
+        folder = Path(tempfile.mkdtemp(prefix="railcosim-worker-"))
+        atexit.register(shutil.rmtree, folder, True)
+        for name, data in files.items():
+            (folder / f"{name}.fmu").write_bytes(data)
+        _WRITTEN[key] = {name: folder / f"{name}.fmu" for name in files}
+    return _WRITTEN[key]
 
 
 def context_key(scenario_path: str | Path, overrides: list[str]) -> str:
@@ -42,8 +81,9 @@ def context_key(scenario_path: str | Path, overrides: list[str]) -> str:
     return h.hexdigest()
 
 
-def evaluate(genome: str, scenario_path: str, overrides: list[str]) -> dict:
-    """Wz of the scenario with the genome's air suspension set (plain data; errors are raised)."""
+def evaluate(genome: str, scenario_path: str, overrides: list[str], units: dict[str, Path] | None = None) -> dict:
+    """Wz of the scenario with the genome's air suspension set (plain data; errors are raised). *units*: FMU files
+    to use instead of this repository's build, by unit name."""
     from fmpy import read_model_description
     from fmpy.model_description import ValidationError
 
@@ -63,7 +103,7 @@ def evaluate(genome: str, scenario_path: str, overrides: list[str]) -> dict:
             raise RuntimeError(f"the rebuilt AirSpring for {genome} does not validate: {e.problems}") from None
         sets = [f"air_spring.{k}={v!r}" for k, v in values.items()]
         summary = run_scenario(load_scenario(scenario_path, list(overrides) + sets), tmp / "run",
-                               show_progress=False, fmus={"AirSpring": fmu}, artifacts=False)
+                               show_progress=False, fmus={**(units or {}), "AirSpring": fmu}, artifacts=False)
     return {"genome": genome, "wz": summary["wz_vertical_mean"], "wz_lateral": summary["wz_lateral_mean"],
             "seconds": time.perf_counter() - started}
 
@@ -92,14 +132,16 @@ class FitnessCache:
             db.execute("INSERT OR REPLACE INTO fitness VALUES (?, ?, ?)", (self.context, genome, json.dumps(result)))
 
 
-def _attempt(genome: str, scenario_path: str, overrides: list[str]) -> dict:
-    """One evaluation, retried once; a second failure comes back as {"error": ...} instead of ending the run."""
+def _attempt(genome: str, scenario_path: str, overrides: list[str], files: dict[str, bytes] | None = None) -> dict:
+    """One evaluation, retried once; a second failure comes back as {"error": ...} instead of ending the run.
+    *files*: shipped units (else those this process received at its start, else this repository's build)."""
     import traceback
 
     last = ""
     for _ in range(2):
         try:
-            return evaluate(genome, scenario_path, overrides)
+            shipped = files or _SHIPPED
+            return evaluate(genome, scenario_path, overrides, _written(shipped) if shipped else None)
         except Exception as e:  # a unit's error, a crash of the build: recorded, not fatal
             last = f"{type(e).__name__}: {e}\n{traceback.format_exc(limit=3)}"
     return {"genome": genome, "error": last}
@@ -108,7 +150,7 @@ def _attempt(genome: str, scenario_path: str, overrides: list[str]) -> dict:
 class Evaluator:
     """The GA's ``evaluate_all``: cached results first, the rest in parallel on *workers* local processes (kept for
     the whole run), or on a Dask cluster (*scheduler*: an address such as tcp://host:8786, or a distributed.Client).
-    The units reach the workers as paths of this repository's build (built here first, once)."""
+    The fixed units are built here, once, and reach the workers as bytes (see the module's text)."""
 
     def __init__(self, scenario_path: str | Path, overrides: list[str], cache: FitnessCache | None = None,
                  workers: int = 1, scheduler=None):
@@ -119,6 +161,8 @@ class Evaluator:
         self.scenario_path, self.overrides = str(scenario_path), list(overrides)
         self.cache, self.workers, self.scheduler = cache, workers, scheduler
         self._pool = None
+        self._files = unit_files() if workers > 1 or scheduler is not None else None
+        self._scattered = None  # the files on every Dask worker
 
     def __call__(self, genomes: list[str]) -> dict[str, dict]:
         out, todo = {}, []
@@ -144,7 +188,9 @@ class Evaluator:
 
             if not isinstance(self.scheduler, Client):
                 self.scheduler = Client(self.scheduler)
-            futures = self.scheduler.map(_attempt, genomes, *args, pure=False)
+            if self._scattered is None:
+                self._scattered = self.scheduler.scatter([self._files], broadcast=True)[0]
+            futures = self.scheduler.map(_attempt, genomes, *args, files=self._scattered, pure=False)
             return self.scheduler.gather(futures)
         if self.workers <= 1:
             return [_attempt(g, self.scenario_path, self.overrides) for g in genomes]
@@ -157,8 +203,8 @@ class Evaluator:
             # BLAS threads spinning beside it take the other worker's core (set before the workers start)
             for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
                 os.environ.setdefault(var, "1")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers,
-                                             mp_context=multiprocessing.get_context("spawn"))
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_receive, initargs=(self._files,))
         return list(self._pool.map(_attempt, genomes, *args))
 
     def close(self) -> None:

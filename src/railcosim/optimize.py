@@ -154,16 +154,18 @@ def run_ga(config: GAConfig, out_dir: str | Path, evaluate_all: Callable[[list[s
     while state.generation < config.generations:
         state.requests += len(state.population)
         needed = sorted({g for g in state.population if g not in known and _feasible(g, config)})
+        simulated = 0
         if needed:
             results = evaluate_all(needed)
-            state.runs += sum(1 for g in needed if results[g].get("simulated"))
+            simulated = sum(1 for g in needed if results[g].get("simulated"))
+            state.runs += simulated
             known.update(results)
             state.failures += [{"genome": g, "error": r["error"], "generation": state.generation}
                                for g, r in results.items() if "error" in r]
         fitness = np.array([fitness_of(known.get(g, {}).get("wz")) if _feasible(g, config) else 0.0
                             for g in state.population])
         best = int(np.argmax(fitness))
-        record = {"generation": state.generation, "mean_fitness": float(fitness.mean()),
+        record = {"generation": state.generation, "simulated": simulated, "mean_fitness": float(fitness.mean()),
                   "best_fitness": float(fitness[best]), "best_genome": state.population[best],
                   "best_wz": known.get(state.population[best], {}).get("wz"), "population": list(state.population),
                   "results": {g: known[g] for g in state.population if g in known}}
@@ -192,8 +194,8 @@ def _summary(out: Path, config: GAConfig, state: _State, seconds: float) -> dict
                                                          "volume_l": s.volume_l},
         "best_wz": best["best_wz"], "simulations_run": state.runs, "fitness_requests": state.requests,
         "cache_hit_rate": 1.0 - state.runs / max(1, state.requests),
-        "generations": [{k: h[k] for k in ("generation", "mean_fitness", "best_fitness", "best_wz", "best_genome")}
-                        for h in state.history],
+        "generations": [{k: h.get(k) for k in ("generation", "simulated", "mean_fitness", "best_fitness", "best_wz",
+                                               "best_genome")} for h in state.history],
         "final_population": table, "failures": state.failures, "config": asdict(config), "wall_s": seconds,
     }
     write_json(out / "summary.json", summary)

@@ -47,10 +47,10 @@ class Vehicle:
     track_source: str       # what the irregularities are
 
 
-def _air_spring_static_force(parameters: dict) -> float:
+def _air_spring_static_force(fmu: Path, parameters: dict) -> float:
     from .rig import calculated_parameters
 
-    return calculated_parameters(ensure_unit("AirSpring"), parameters)["staticForce"]
+    return calculated_parameters(fmu, parameters)["staticForce"]
 
 
 def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, Path] | None = None) -> Vehicle:
@@ -68,7 +68,7 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
         raise scenario.error("bogie.secondary.staticLoad", "it follows from the air springs' static force")
     speed = float(scenario.get("simulation.speed_kmh")) / 3.6
     contact["speed"] = speed
-    bogie["secondary.staticLoad"] = 2.0 * _air_spring_static_force(air)
+    bogie["secondary.staticLoad"] = 2.0 * _air_spring_static_force(fmus["AirSpring"], air)
 
     components = [Component("carbody", fmus["Carbody"], carbody)]
     connections: list[Connection] = []
