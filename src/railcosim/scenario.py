@@ -32,6 +32,7 @@ SCHEMA: dict[str, dict[str, type | tuple | None] | type] = {
     "carbody": None,        # start values of Carbody.fmu
     "bogie": None,          # start values of Bogie.fmu
     "track_contact": None,  # start values of TrackContact.fmu
+    "units": None,          # units swapped for other FMUs: [units.AirSpring] fmu = "...", parameters = {...}
     "track": {
         "spectrum": str, "level": (str, int), "seed": int, "level_factor": (int, float, dict), "file": str,
         "ds_m": (int, float), "wavelength_band_m": list,

@@ -6,6 +6,15 @@ meets. Every parameter comes from the scenario (tables ``air_spring``, ``carbody
 by the units' variable names in SI) or is derived from one place: the speed from ``simulation.speed_kmh``, the
 bogies' static load from the air springs' static force, the wheelsets' offsets from the bogie pivots and the
 wheelbase.
+
+Any unit can be swapped for another FMI 2.0 CS FMU::
+
+    [units.AirSpring]
+    fmu = "my_air_spring.fmu"                    # relative to the scenario file that says it
+    parameters = { k = 4.1e5, staticForce = 81269.0 }
+
+The swapped unit takes the parameters given there (not its table, e.g. ``air_spring``, which is our unit's), and
+the derived ones. Before anything runs, its interface is checked against what the car needs of it (interface.py).
 """
 
 from __future__ import annotations
@@ -19,9 +28,11 @@ from .build import ensure_unit
 from .master import Component, Connection, Source, System
 from .scenario import Scenario, unit_parameters
 
-__all__ = ["Vehicle", "vehicle_system", "SENSORS"]
+__all__ = ["Vehicle", "vehicle_system", "SENSORS", "UNIT_TABLES", "Swap", "swaps_of"]
 
 XYZ = (1, 2, 3)
+UNIT_TABLES = {"Carbody": "carbody", "Bogie": "bogie", "AirSpring": "air_spring", "TrackContact": "track_contact"}
+INSTANCES = {"carbody": "Carbody", "bogie": "Bogie", "airSpring": "AirSpring", "wheelset": "TrackContact"}  # prefix
 
 # what the comfort evaluation and the report look at: name -> (instance.variable, what it is)
 SENSORS = {
@@ -47,28 +58,70 @@ class Vehicle:
     track_source: str       # what the irregularities are
 
 
-def _air_spring_static_force(fmu: Path, parameters: dict) -> float:
-    from .rig import calculated_parameters
+@dataclass
+class Swap:
+    """A unit of the car replaced by another FMU, with the parameters the scenario gives that FMU."""
 
-    return calculated_parameters(fmu, parameters)["staticForce"]
+    fmu: Path
+    parameters: dict
+
+
+def swaps_of(scenario: Scenario) -> dict[str, Swap]:
+    """The scenario's ``[units.<Name>]`` tables, checked: known unit names, an ``fmu`` file that exists."""
+    import difflib
+
+    swaps = {}
+    for name, spec in (scenario.get("units") or {}).items():
+        where = f"units.{name}"
+        if name not in UNIT_TABLES:
+            close = difflib.get_close_matches(name, list(UNIT_TABLES), n=1)
+            hint = f"did you mean '{close[0]}'?" if close else f"the car's units are {', '.join(UNIT_TABLES)}"
+            raise scenario.error(where, f"no unit '{name}' to swap; {hint}")
+        if not isinstance(spec, dict) or not isinstance(spec.get("fmu"), str):
+            raise scenario.error(where, 'expected a table with fmu = "PATH.fmu" (and optionally parameters = {...})')
+        unknown = sorted(set(spec) - {"fmu", "parameters"})
+        if unknown:
+            raise scenario.error(f"{where}.{unknown[0]}", "unknown key; a swap takes fmu and parameters")
+        parameters = spec.get("parameters", {})
+        if not isinstance(parameters, dict):
+            raise scenario.error(f"{where}.parameters", f"expected a table, got {parameters!r}")
+        origin = scenario.origins.get(f"{where}.fmu") or scenario.origins.get(where)
+        base = Path.cwd() if origin == "--set" or origin is None else Path(origin[0]).parent
+        fmu = (base / spec["fmu"]).resolve()
+        if not fmu.is_file():
+            raise scenario.error(f"{where}.fmu", f"file not found: {fmu}")
+        swaps[name] = Swap(fmu, dict(parameters))
+    return swaps
+
+
+def _static_force(fmu: Path, parameters: dict) -> float:
+    """The air spring's static force (N): the bogies' static load follows from it."""
+    from .units import Unit
+
+    with Unit.open(fmu, instance_name="static force") as unit:
+        unit.initialize(parameters)
+        return float(unit.get(["staticForce"])["staticForce"])
 
 
 def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, Path] | None = None) -> Vehicle:
-    """The car of *scenario* on *track* (a ``track.TrackIrregularities``) for a run of *duration* seconds."""
+    """The car of *scenario* on *track* (a ``track.TrackIrregularities``) for a run of *duration* seconds; *fmus*
+    replaces units by name (ours, rebuilt: e.g. a GA individual's AirSpring), before the scenario's swaps."""
     fmus = dict(fmus or {})
-    for unit in ("Carbody", "Bogie", "AirSpring", "TrackContact"):
-        fmus.setdefault(unit, ensure_unit(unit))
-    air = unit_parameters(scenario, "air_spring", "AirSpring")
-    carbody = unit_parameters(scenario, "carbody", "Carbody")
-    bogie = unit_parameters(scenario, "bogie", "Bogie")
-    contact = unit_parameters(scenario, "track_contact", "TrackContact")
+    swaps = {name: swap for name, swap in swaps_of(scenario).items() if name not in fmus}
+    params = {}
+    for unit, table in UNIT_TABLES.items():
+        if unit in swaps:
+            fmus[unit], params[unit] = swaps[unit].fmu, dict(swaps[unit].parameters)
+        else:
+            fmus.setdefault(unit, ensure_unit(unit))
+            params[unit] = unit_parameters(scenario, table, unit)
+    air, carbody, bogie, contact = params["AirSpring"], params["Carbody"], params["Bogie"], params["TrackContact"]
     if "speed" in contact:
         raise scenario.error("track_contact.speed", "the speed is simulation.speed_kmh; do not set it here")
     if "secondary.staticLoad" in bogie:
         raise scenario.error("bogie.secondary.staticLoad", "it follows from the air springs' static force")
     speed = float(scenario.get("simulation.speed_kmh")) / 3.6
     contact["speed"] = speed
-    bogie["secondary.staticLoad"] = 2.0 * _air_spring_static_force(fmus["AirSpring"], air)
 
     components = [Component("carbody", fmus["Carbody"], carbody)]
     connections: list[Connection] = []
@@ -124,9 +177,44 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
         *(f"wheelset{k}.wheel[{s}].Q" for k in ("11", "12", "21", "22") for s in (1, 2)),
         *(f"wheelset{k}.r[2]" for k in ("11", "12", "21", "22")),
     })
+    if swaps:
+        _check_swaps(swaps, components, connections, record, scenario)
+    bogie["secondary.staticLoad"] = 2.0 * _static_force(fmus["AirSpring"], air)
     system = System(components=components, connections=connections, sources=[Source("track", signals)])
     return Vehicle(system=system, record=record, speed=speed, offsets=[offsets[k] for k in ("11", "12", "21", "22")],
                    track_source=track.source)
+
+
+def _check_swaps(swaps: dict[str, Swap], components: list[Component], connections: list[Connection],
+                 record: list[str], scenario: Scenario) -> None:
+    """Every mismatch of every swapped unit at once, before any unit is loaded for the run."""
+    from .interface import InterfaceError, check_interface, needs_of
+
+    unit_of = {c.name: unit for c in components for prefix, unit in INSTANCES.items()
+               if c.name.startswith(prefix) and unit in swaps}
+    uses: dict[str, dict[str, str]] = {unit: {} for unit in swaps}
+    for conn in connections:
+        for end in (conn.source, conn.target):
+            instance, _, variable = end.partition(".")
+            if instance in unit_of:
+                uses[unit_of[instance]].setdefault(variable, f"{conn.source} -> {conn.target}")
+    for ref in record:
+        instance, _, variable = ref.partition(".")
+        if instance in unit_of:
+            uses[unit_of[instance]].setdefault(variable, "recorded for the ride comfort and the report")
+    derived = {"AirSpring": ("staticForce", "the bogies' static load"),
+               "TrackContact": ("speed", "from simulation.speed_kmh"),
+               "Bogie": ("secondary.staticLoad", "from the air springs' static force")}
+    report = []
+    for unit, swap in swaps.items():
+        if unit in derived:
+            uses[unit].setdefault(*derived[unit])
+        problems = check_interface(swap.fmu, needs_of(unit, uses[unit]), swap.parameters)
+        if problems:
+            report.append(f"{scenario.where(f'units.{unit}.fmu')}: {swap.fmu.name} cannot stand for {unit}:\n    - "
+                          + "\n    - ".join(problems))
+    if report:
+        raise InterfaceError("\n".join(report))
 
 
 def _default(unit: str, name: str) -> float:

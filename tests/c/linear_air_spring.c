@@ -1,0 +1,86 @@
+/* A linear spring-damper air spring written without railcosim's runtime, as a user's own unit would be: the
+ * ports of AirSpring.fmu that the car connects, and none of its pneumatics.
+ *
+ *   f[1] = -(kxy r[1] + cxy v[1]),  f[2] = -(kxy r[2] + cxy v[2]),  f[3] = staticForce - kz r[3] - cz v[3]
+ *
+ * Value references (Real): 0-2 r_rel, 3-5 v_rel, 6 rollAngle, 7-9 f, 10 kz, 11 cz, 12 kxy, 13 cxy, 14 staticForce.
+ * No states: fmi2DoStep only advances the time. */
+#include <stdlib.h>
+
+#include "fmi2Functions.h"
+
+#define NV 15
+
+typedef struct {
+    double r[NV];
+} Spring;
+
+static void outputs(Spring *s) {
+    double *r = s->r;
+    r[7] = -(r[12] * r[0] + r[13] * r[3]);
+    r[8] = -(r[12] * r[1] + r[13] * r[4]);
+    r[9] = r[14] - r[10] * r[2] - r[11] * r[5];
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+fmi2Component fmi2Instantiate(fmi2String n, fmi2Type type, fmi2String g, fmi2String res,
+                              const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
+    (void)n; (void)g; (void)res; (void)vis; (void)log;
+    if (type != fmi2CoSimulation || !cb) return NULL;
+    Spring *s = (Spring *)calloc(1, sizeof(Spring));
+    if (s) s->r[10] = 4e5, s->r[11] = 2e4, s->r[12] = 1.5e5, s->r[13] = 5e3, s->r[14] = 8e4;
+    return s;
+}
+void fmi2FreeInstance(fmi2Component c) { free(c); }
+#define OK(sig) sig { return fmi2OK; }
+OK(fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]))
+OK(fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean a, fmi2Real b, fmi2Real t0, fmi2Boolean d, fmi2Real e))
+OK(fmi2Status fmi2EnterInitializationMode(fmi2Component c))
+OK(fmi2Status fmi2ExitInitializationMode(fmi2Component c))
+OK(fmi2Status fmi2Terminate(fmi2Component c))
+OK(fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet))
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    Spring *s = (Spring *)c;
+    outputs(s);
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= NV) return fmi2Error;
+        value[i] = s->r[vr[i]];
+    }
+    return fmi2OK;
+}
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
+    Spring *s = (Spring *)c;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= NV || vr[i] == 7 || vr[i] == 8 || vr[i] == 9) return fmi2Error;
+        s->r[vr[i]] = value[i];
+    }
+    return fmi2OK;
+}
+#define UNSUPPORTED(sig) sig { return fmi2Error; }
+UNSUPPORTED(fmi2Status fmi2Reset(fmi2Component c))
+UNSUPPORTED(fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference v[], size_t n, fmi2Integer x[]))
+UNSUPPORTED(fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference v[], size_t n, fmi2Boolean x[]))
+UNSUPPORTED(fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference v[], size_t n, fmi2String x[]))
+UNSUPPORTED(fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference v[], size_t n, const fmi2Integer x[]))
+UNSUPPORTED(fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference v[], size_t n, const fmi2Boolean x[]))
+UNSUPPORTED(fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference v[], size_t n, const fmi2String x[]))
+UNSUPPORTED(fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s))
+UNSUPPORTED(fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s))
+UNSUPPORTED(fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s))
+UNSUPPORTED(fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n))
+UNSUPPORTED(fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n))
+UNSUPPORTED(fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s))
+UNSUPPORTED(fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                                    const fmi2ValueReference k[], size_t nk, const fmi2Real dk[],
+                                                    fmi2Real du[]))
+UNSUPPORTED(fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference v[], size_t n,
+                                                   const fmi2Integer o[], const fmi2Real x[]))
+UNSUPPORTED(fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference v[], size_t n,
+                                                    const fmi2Integer o[], fmi2Real x[]))
+UNSUPPORTED(fmi2Status fmi2CancelStep(fmi2Component c))
+UNSUPPORTED(fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *s))
+UNSUPPORTED(fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *s))
+UNSUPPORTED(fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *s))
+UNSUPPORTED(fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *s))
+UNSUPPORTED(fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *s))
