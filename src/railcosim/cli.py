@@ -68,13 +68,36 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .simulate import run_scenario
     from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, list(args.set or []) + _air_suspension_overrides(args))
-    summary = run_scenario(scenario, args.out, show_progress=not args.quiet, monolithic_substeps=args.monolithic)
+    if args.scenario.suffix.lower() == ".ssp":
+        from .ssp import run_ssp
+
+        if args.set or args.monolithic or _air_suspension_overrides(args):
+            raise ValueError(f"{args.scenario}: an SSP package runs as it is; --set, --monolithic and the air "
+                             "suspension flags apply to scenario files")
+        summary = run_ssp(args.scenario, args.out, show_progress=not args.quiet)
+        if "wz_vertical_mean" not in summary:
+            print(f"{summary['title']}: {summary['simulated_s']:.1f} s simulated in {summary['wall_s']:.1f} s")
+            print(f"wrote {Path(args.out) / 'summary.json'} and {Path(args.out) / 'timeseries.csv'}")
+            return 0
+    else:
+        scenario = load_scenario(args.scenario, list(args.set or []) + _air_suspension_overrides(args))
+        summary = run_scenario(scenario, args.out, show_progress=not args.quiet,
+                               monolithic_substeps=args.monolithic)
     print(f"{summary['title']}: {summary['simulated_s']:.1f} s simulated in {summary['wall_s']:.1f} s; the "
           f"co-simulation {summary['cosimulation_s']:.1f} s ({summary['realtime_factor']:.1f} x real time)")
     print(f"  Sperling Wz vertical {summary['wz_vertical_mean']:.3f} ({summary['rating_vertical']}), "
           f"lateral {summary['wz_lateral_mean']:.3f} ({summary['rating_lateral']})")
     print(f"wrote {Path(args.out) / 'summary.json'} and {Path(args.out) / 'report.html'}")
+    return 0
+
+
+def _cmd_export_ssp(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+    from .ssp import export_ssp
+
+    scenario = load_scenario(args.scenario, list(args.set or []) + _air_suspension_overrides(args))
+    out = export_ssp(scenario, args.out)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB), valid against the SSP 1.0 schemas")
     return 0
 
 
@@ -198,7 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="run the car along a track and report ride comfort",
                        description="Co-simulate the DMU trailer car of a scenario: time series, Sperling index along "
                                    "the route, PSDs, report.html and summary.json.")
-    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml")
+    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml, or an SSP 1.0 "
+                                               "package (.ssp: written by export-ssp, or by another tool)")
     p.add_argument("--out", type=Path, default=Path("out/simulate"), help="output folder (default: out/simulate)")
     _air_suspension_flags(p)
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
@@ -207,6 +231,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run the monolithic reference instead: all units' states under one RK4 with N steps per "
                         "macro step, no FMI boundary in the loop (the co-simulation's reference and speed floor)")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("export-ssp", help="write a scenario's car as an SSP 1.0 package",
+                       description="Write the car of a scenario as an SSP 1.0 package: SystemStructure.ssd (components, "
+                                   "connectors with units, connections, parameter bindings, the run's settings) and "
+                                   "the units and the track under resources/; validated against the SSP 1.0 "
+                                   "schemas. 'railcosim simulate OUT.ssp' runs it.")
+    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml")
+    p.add_argument("out", type=Path, help="the package to write, e.g. out/car.ssp")
+    _air_suspension_flags(p)
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
+    p.set_defaults(func=_cmd_export_ssp)
 
     p = sub.add_parser("optimize", help="the paper's GA over the air suspension set, minimising Wz",
                        description="Genetic algorithm over pipe diameter, pipe length and reservoir volume (eqs. "

@@ -24,7 +24,7 @@ from .results import write_json, write_text
 from .scenario import Scenario
 from .vehicle import SENSORS, vehicle_system
 
-__all__ = ["SimulationSettings", "settings_of", "track_of", "run_scenario"]
+__all__ = ["SimulationSettings", "settings_of", "track_of", "run_scenario", "run_vehicle"]
 
 FLOOR = ("carbody_front", "carbody_mid", "carbody_rear")
 
@@ -92,8 +92,6 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     over all units' states, that many steps per macro step) instead of the co-simulation. *fmus* replaces units by
     name (e.g. a rebuilt ``AirSpring``). Without *artifacts* only ``summary.json`` is written (no time series,
     plots or report: what a GA evaluation needs)."""
-    from tqdm import tqdm
-
     started = time.perf_counter()
     out_dir = Path(out_dir)
     (out_dir / "summary.json").unlink(missing_ok=True)
@@ -102,6 +100,20 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     length = speed * s.duration_s + 40.0  # the train's length behind the first wheelset, and a margin
     track = track_of(scenario, length)
     vehicle = vehicle_system(scenario, s.duration_s, track, fmus)
+    about = {"scenario": str(scenario.path), "title": scenario.get("title", scenario.path.stem),
+             "air_spring": dict(scenario.get("air_spring") or {})}
+    return run_vehicle(vehicle, s, about, out_dir, show_progress, monolithic_substeps, artifacts, started)
+
+
+def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path, show_progress: bool = True,
+                monolithic_substeps: int | None = None, artifacts: bool = True, started: float | None = None) -> dict:
+    """Run an assembled car (from a scenario, or from an SSP package) and write its results as ``run_scenario``
+    does; *about* gives the summary's ``scenario``, ``title`` and ``air_spring``."""
+    from tqdm import tqdm
+
+    started = time.perf_counter() if started is None else started
+    out_dir = Path(out_dir)
+    (out_dir / "summary.json").unlink(missing_ok=True)
     engine = None
     if monolithic_substeps:
         from .monolithic import Monolithic
@@ -126,7 +138,7 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     if failure is not None:
         write_json(out_dir / "failure.json", {"error": str(failure), "simulated_s": float(result.time[-1])})
         raise failure
-    summary = _evaluate(scenario, s, result, vehicle, out_dir, artifacts)
+    summary = _evaluate(about, s, result, vehicle, out_dir, artifacts)
     summary["engine"] = f"monolithic, RK4 at {s.macro_step_s / monolithic_substeps:g} s" if monolithic_substeps \
         else "co-simulation"
     summary["wall_s"] = time.perf_counter() - started
@@ -135,7 +147,7 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     summary["stepping_s"] = stepping_s  # of that, the stepping loop alone (C kernel or monolithic engine)
     summary["realtime_factor"] = s.duration_s / loop_s
     if artifacts:
-        _report(out_dir, scenario, summary)
+        _report(out_dir, summary)
     write_json(out_dir / "summary.json", summary)
     return summary
 
@@ -150,7 +162,7 @@ def _csv(series: dict[str, np.ndarray]) -> str:
     return out.getvalue()
 
 
-def _evaluate(scenario: Scenario, s: SimulationSettings, result, vehicle, out_dir: Path, artifacts: bool) -> dict:
+def _evaluate(about: dict, s: SimulationSettings, result, vehicle, out_dir: Path, artifacts: bool) -> dict:
     from .comfort import plot_psd, plot_wz_route
     from .plots import plot_series
 
@@ -185,19 +197,19 @@ def _evaluate(scenario: Scenario, s: SimulationSettings, result, vehicle, out_di
                          "Carbody floor vertical acceleration", "m/s2").name]
     loads = sum(result[f"wheelset{k}.wheel[{w}].Q"][0] for k in ("11", "12", "21", "22") for w in (1, 2))
     return {
-        "scenario": str(scenario.path), "title": scenario.get("title", scenario.path.stem),
+        "scenario": about["scenario"], "title": about["title"],
         "speed_kmh": s.speed_kmh, "simulated_s": float(result.time[-1]), "macro_step_s": s.macro_step_s,
         "order": s.order, "extrapolation": s.extrapolation, "track": vehicle.track_source,
         "wz_vertical_mean": wz_v, "wz_lateral_mean": wz_l,
         "rating_vertical": comfort_scale(wz_v), "rating_lateral": comfort_scale(wz_l),
         "comfort": comfort, "carbody_vertical_psd_peak_hz": bounce_hz,
         "static": {"wheel_loads_sum_n": float(loads)},
-        "air_spring": dict(scenario.get("air_spring") or {}),
+        "air_spring": about["air_spring"],
         "files": ["timeseries.csv", *plots, "report.html"] if artifacts else [],
     }
 
 
-def _report(out_dir: Path, scenario: Scenario, summary: dict) -> None:
+def _report(out_dir: Path, summary: dict) -> None:
     rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{v['wz_mean']:.3f}</td><td>{v['rms_m_s2']:.4f}</td></tr>"
                    for k, v in summary["comfort"].items())
     images = "".join(f'<p><img src="{p}" style="max-width:900px"></p>' for p in summary["files"] if p.endswith(".png"))

@@ -483,7 +483,8 @@ def read_track_csv(path: str | Path, ds_m: float) -> TrackIrregularities:
 
 def write_track_csv(track: TrackIrregularities, path: str | Path, unit: str = "mm") -> Path:
     """Write *track* as a CSV that :func:`read_track_csv` reads: ``s_m`` and the four quantities in *unit*
-    (``"m"`` or ``"mm"``). Written atomically (the whole file or none)."""
+    (``"m"`` or ``"mm"``), each value as the shortest text that reads back to the same double (in m, exactly).
+    Written atomically (the whole file or none)."""
     from .results import write_text
 
     if unit not in _UNITS:
@@ -494,7 +495,7 @@ def write_track_csv(track: TrackIrregularities, path: str | Path, unit: str = "m
            "gauge = gauge - nominal", f"# source: {track.source}", header]
     for i in range(track.s.size):
         out.append(",".join([repr(float(track.s[i]))] +
-                            [f"{getattr(track, q)[i] * scale:.12g}" for q in QUANTITIES]))
+                            [repr(float(getattr(track, q)[i] * scale)) for q in QUANTITIES]))  # lossless
     return write_text(path, "\n".join(out) + "\n")
 
 

@@ -28,7 +28,8 @@ from .build import ensure_unit
 from .master import Component, Connection, Source, System
 from .scenario import Scenario, unit_parameters
 
-__all__ = ["Vehicle", "vehicle_system", "SENSORS", "UNIT_TABLES", "Swap", "swaps_of"]
+__all__ = ["Vehicle", "vehicle_system", "SENSORS", "UNIT_TABLES", "Swap", "swaps_of", "car_record", "TrackPlacement",
+           "track_signals"]
 
 XYZ = (1, 2, 3)
 UNIT_TABLES = {"Carbody": "carbody", "Bogie": "bogie", "AirSpring": "air_spring", "TrackContact": "track_contact"}
@@ -50,12 +51,39 @@ SENSORS = {
 
 
 @dataclass
+class TrackPlacement:
+    """Where the wheelsets run on the track: at *speed* (m/s), wheelset *key* ("11", ...) *offsets[key]* (m) behind
+    the first, the first at *start* (m along the track) at t = 0, the irregularities faded in over *ramp* (s)."""
+
+    speed: float
+    offsets: dict[str, float]
+    start: float
+    ramp: float
+
+
+@dataclass
 class Vehicle:
     system: System
     record: list[str]
     speed: float            # m/s
     offsets: list[float]    # m, of the wheelsets behind the first
     track_source: str       # what the irregularities are
+    track: object = None    # the track.TrackIrregularities the wheelsets run on
+    placement: TrackPlacement | None = None
+
+
+TRACK_PORTS = {"vertical": "vertical", "alignment": "alignment", "cross_level": "crossLevel", "gauge": "gauge"}
+
+
+def track_signals(track, placement: TrackPlacement) -> dict:
+    """The track source's signals, ``<key>.<port>`` and ``<key>.<port>Rate`` for each wheelset: functions of time."""
+    signals = {}
+    for key, offset in placement.offsets.items():
+        history = _History(track, placement.speed, offset, placement.start)
+        for q, port in TRACK_PORTS.items():
+            signals[f"{key}.{port}"] = _signal(history, placement.ramp, q, rate=False)
+            signals[f"{key}.{port}Rate"] = _signal(history, placement.ramp, q, rate=True)
+    return signals
 
 
 @dataclass
@@ -160,29 +188,28 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
     x = {"11": pivot + wheelbase / 2, "12": pivot - wheelbase / 2, "21": -pivot + wheelbase / 2,
          "22": -pivot - wheelbase / 2}
     offsets = {key: x["11"] - value for key, value in x.items()}
-    ramp = float(scenario.get("simulation.ramp_s", 2.0))
-    start = max(offsets.values()) + track.s[0]
-    signals = {}
-    names = {"vertical": "vertical", "alignment": "alignment", "cross_level": "crossLevel", "gauge": "gauge"}
-    for key, offset in offsets.items():
-        history = _History(track, speed, offset, start)
-        for q, port in names.items():
-            signals[f"{key}.{port}"] = _signal(history, ramp, q, rate=False)
-            signals[f"{key}.{port}Rate"] = _signal(history, ramp, q, rate=True)
-            connections.append(Connection(f"track.{key}.{port}", f"wheelset{key}.track.{port}"))
-            connections.append(Connection(f"track.{key}.{port}Rate", f"wheelset{key}.track.{port}Rate"))
-    record = sorted({ref for ref, _ in SENSORS.values()} | {
-        "carbody.r[3]", "carbody.phi[2]", "carbody.r[2]", "bogie1.r[3]", "bogie2.r[3]",
-        "airSpring11.f[3]", "airSpring12.f[3]", "airSpring21.f[3]", "airSpring22.f[3]",
-        *(f"wheelset{k}.wheel[{s}].Q" for k in ("11", "12", "21", "22") for s in (1, 2)),
-        *(f"wheelset{k}.r[2]" for k in ("11", "12", "21", "22")),
-    })
+    placement = TrackPlacement(speed=speed, offsets=offsets, start=max(offsets.values()) + track.s[0],
+                               ramp=float(scenario.get("simulation.ramp_s", 2.0)))
+    signals = track_signals(track, placement)
+    connections += [Connection(f"track.{name}", f"wheelset{name.split('.')[0]}.track.{name.split('.')[1]}")
+                    for name in signals]
+    record = car_record()
     if swaps:
         _check_swaps(swaps, components, connections, record, scenario)
     bogie["secondary.staticLoad"] = 2.0 * _static_force(fmus["AirSpring"], air)
     system = System(components=components, connections=connections, sources=[Source("track", signals)])
     return Vehicle(system=system, record=record, speed=speed, offsets=[offsets[k] for k in ("11", "12", "21", "22")],
-                   track_source=track.source)
+                   track_source=track.source, track=track, placement=placement)
+
+
+def car_record() -> list[str]:
+    """What a run of the car records: the sensors, and the states and forces the report and the checks read."""
+    return sorted({ref for ref, _ in SENSORS.values()} | {
+        "carbody.r[3]", "carbody.phi[2]", "carbody.r[2]", "bogie1.r[3]", "bogie2.r[3]",
+        "airSpring11.f[3]", "airSpring12.f[3]", "airSpring21.f[3]", "airSpring22.f[3]",
+        *(f"wheelset{k}.wheel[{s}].Q" for k in ("11", "12", "21", "22") for s in (1, 2)),
+        *(f"wheelset{k}.r[2]" for k in ("11", "12", "21", "22")),
+    })
 
 
 def _check_swaps(swaps: dict[str, Swap], components: list[Component], connections: list[Connection],

@@ -1,0 +1,392 @@
+"""The car as an SSP 1.0 package (System Structure and Parameterization): written from a scenario, and run directly.
+
+``export_ssp(scenario, out)`` writes ``SystemStructure.ssd`` (every unit instance as a component with its
+connectors, SI units and parameter bindings; every connection; the units' definitions; the run's settings) and,
+under ``resources/``, each FMU once and the track's irregularities. It is validated against the SSP 1.0 schemas that
+fmpy ships before it is written.
+
+``read_ssp(path)`` reads a package, ours or another tool's (through fmpy's reader, which validates it), into the
+master's system. A package of another tool holds FMU components only; it runs with the master's defaults (1 ms
+macro step, Gauss-Seidel in document order) up to its DefaultExperiment's stop time.
+
+The track is the one part that is not an FMU: a component of type ``application/x-railcosim-track`` whose source
+is the irregularities along the track (``resources/track.csv``, the format of ``track.read_track_csv``) and whose
+parameters place the wheelsets on it (speed, start, offsets, fade-in). Another tool loads the rest of the car and
+must feed the wheelsets' ``track.*`` inputs itself (docs/units.md).
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from lxml import etree
+
+from .master import Component, Connection, Source, System
+
+__all__ = ["export_ssp", "read_ssp", "run_ssp", "SspError", "SspCar", "validate_ssd"]
+
+NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+FMU_TYPE = "application/x-fmu-sharedlibrary"
+TRACK_TYPE = "application/x-railcosim-track"
+SETTINGS_ANNOTATION = "org.railcosim.simulation"
+
+
+class SspError(ValueError):
+    """An SSP package that cannot be read or run: the message names the package and what is wrong."""
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+def _schema() -> etree.XMLSchema:
+    import fmpy.ssp
+
+    return etree.XMLSchema(file=str(Path(fmpy.ssp.__file__).parent / "schema" / "SystemStructureDescription.xsd"))
+
+
+def validate_ssd(root: etree._Element) -> list[str]:
+    """Problems of a SystemStructure.ssd against the SSP 1.0 schema; [] if it is valid."""
+    schema = _schema()
+    if schema.validate(root):
+        return []
+    return [f"line {e.line}: {e.message}" for e in schema.error_log]
+
+
+# ---------------------------------------------------------------------------------------------------------- export
+
+def _value_element(parent: etree._Element, prefix: str, value, unit: str | None = None) -> None:
+    if isinstance(value, bool):
+        etree.SubElement(parent, _q(prefix, "Boolean"), value="true" if value else "false")
+    elif isinstance(value, int):
+        etree.SubElement(parent, _q(prefix, "Integer"), value=str(value))
+    else:
+        attrs = {"value": repr(float(value))}
+        if unit:
+            attrs["unit"] = unit
+        etree.SubElement(parent, _q(prefix, "Real"), **attrs)
+
+
+def _connector(parent: etree._Element, name: str, kind: str, type_: str = "Real", unit: str | None = None) -> None:
+    c = etree.SubElement(parent, _q("ssd", "Connector"), name=name, kind=kind)
+    attrs = {"unit": unit} if unit and type_ == "Real" else {}
+    etree.SubElement(c, _q("ssc", type_ if type_ in ("Real", "Integer", "Boolean", "String") else "Real"), **attrs)
+
+
+def _parameter_binding(parent: etree._Element, name: str, values: dict, units: dict[str, str | None]) -> None:
+    bindings = etree.SubElement(parent, _q("ssd", "ParameterBindings"))
+    binding = etree.SubElement(bindings, _q("ssd", "ParameterBinding"))
+    pv = etree.SubElement(binding, _q("ssd", "ParameterValues"))
+    ps = etree.SubElement(pv, _q("ssv", "ParameterSet"), version="1.0", name=name)
+    params = etree.SubElement(ps, _q("ssv", "Parameters"))
+    for key, value in values.items():
+        p = etree.SubElement(params, _q("ssv", "Parameter"), name=key)
+        _value_element(p, "ssv", value, units.get(key))
+
+
+def export_ssp(scenario, out: str | Path) -> Path:
+    """Write the scenario's car as an SSP 1.0 package at *out* (whole, or not at all)."""
+    from fmpy import read_model_description
+
+    from .results import atomic_write
+    from .simulate import settings_of, track_of
+    from .track import write_track_csv
+    from .vehicle import vehicle_system
+
+    out = Path(out)
+    s = settings_of(scenario)
+    track = track_of(scenario, s.speed_kmh / 3.6 * s.duration_s + 40.0)
+    vehicle = vehicle_system(scenario, s.duration_s, track)
+    system = vehicle.system
+    uses: dict[str, dict[str, str]] = {c.name: {} for c in system.components}
+    for conn in system.connections:
+        (si, sv), (ti, tv) = conn.split()
+        if si in uses:
+            uses[si][sv] = "output"
+        uses[ti][tv] = "input"
+
+    root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap={k: v for k, v in NS.items()},
+                         version="1.0", name=str(scenario.get("title", scenario.path.stem))[:200])
+    car = etree.SubElement(root, _q("ssd", "System"), name="car",
+                           description=f"railcosim car of {scenario.path.name}")
+    elements = etree.SubElement(car, _q("ssd", "Elements"))
+    resources: dict[str, bytes] = {}
+    sources: dict[Path, str] = {}
+    all_units: set[str] = set()
+    for comp in system.components:
+        fmu = Path(comp.fmu)
+        if fmu not in sources:
+            name = f"resources/{fmu.stem}.fmu"
+            k = 2
+            while name in resources:
+                name, k = f"resources/{fmu.stem}_{k}.fmu", k + 1
+            sources[fmu] = name
+            resources[name] = fmu.read_bytes()
+        md = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+        element = etree.SubElement(elements, _q("ssd", "Component"), name=comp.name, type=FMU_TYPE,
+                                   source=sources[fmu])
+        connectors = etree.SubElement(element, _q("ssd", "Connectors"))
+        for var, kind in uses[comp.name].items():
+            v = md[var]
+            _connector(connectors, var, kind, v.type, v.unit)
+            all_units.add(v.unit or "")
+        for key in comp.parameters:
+            v = md[key]
+            _connector(connectors, key, "parameter", v.type, v.unit)
+            all_units.add(v.unit or "")
+        _parameter_binding(element, comp.name, comp.parameters, {k: md[k].unit for k in comp.parameters})
+
+    # the track: its irregularities as a resource, its placement as parameters
+    placement = vehicle.placement
+    track_element = etree.SubElement(elements, _q("ssd", "Component"), name="track", type=TRACK_TYPE,
+                                     source="resources/track.csv")
+    connectors = etree.SubElement(track_element, _q("ssd", "Connectors"))
+    for name in system.sources[0].signals:
+        _connector(connectors, name, "output", "Real", "m/s" if name.endswith("Rate") else "m")
+    track_values = {"speed": placement.speed, "start": placement.start, "ramp": placement.ramp, "ds": track.ds_m,
+                    **{f"offset.{k}": v for k, v in placement.offsets.items()}}
+    track_units = {"speed": "m/s", "start": "m", "ramp": "s", "ds": "m", **{f"offset.{k}": "m" for k in
+                                                                             placement.offsets}}
+    _parameter_binding(track_element, "track", track_values, track_units)
+    all_units |= {"m", "m/s", "s"}
+
+    connections = etree.SubElement(car, _q("ssd", "Connections"))
+    for conn in system.connections:
+        (si, sv), (ti, tv) = conn.split()
+        etree.SubElement(connections, _q("ssd", "Connection"), startElement=si, startConnector=sv, endElement=ti,
+                         endConnector=tv)
+
+    units = etree.SubElement(root, _q("ssd", "Units"))
+    for unit in sorted(u for u in all_units if u):
+        u = etree.SubElement(units, _q("ssc", "Unit"), name=unit)
+        etree.SubElement(u, _q("ssc", "BaseUnit"), **_base_unit(unit))
+    etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(float(s.duration_s)))
+    annotations = etree.SubElement(root, _q("ssd", "Annotations"))
+    annotation = etree.SubElement(annotations, _q("ssc", "Annotation"), type=SETTINGS_ANNOTATION)
+    settings = etree.SubElement(annotation, "{urn:railcosim}Simulation", nsmap={"rc": "urn:railcosim"})
+    for key, value in vars(s).items():
+        settings.set(key, repr(value) if not isinstance(value, str) else value)
+    settings.set("track_source", vehicle.track_source)
+    settings.set("air_spring", repr(dict(scenario.get("air_spring") or {})))
+
+    problems = validate_ssd(root)
+    if problems:  # our writer's bug, not the user's: say so plainly
+        raise SspError(f"the SystemStructure.ssd written for {scenario.path} does not validate against SSP 1.0:\n  "
+                       + "\n  ".join(problems[:20]))
+    with tempfile.TemporaryDirectory(prefix="railcosim-ssp-") as tmp:
+        csv = write_track_csv(track, Path(tmp) / "track.csv", unit="m")
+        resources["resources/track.csv"] = csv.read_bytes()
+    resources["SystemStructure.ssd"] = etree.tostring(root, xml_declaration=True, encoding="UTF-8",
+                                                      pretty_print=True)
+    import io
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name in sorted(resources):
+            zf.writestr(zipfile.ZipInfo(name, date_time=(2000, 1, 1, 0, 0, 0)), resources[name])
+    atomic_write(out, buffer.getvalue())
+    return out
+
+
+# base units of the SI units the units use (SSP's ssc:BaseUnit exponents)
+_BASE = {"m": {"m": "1"}, "s": {"s": "1"}, "kg": {"kg": "1"}, "rad": {"rad": "1"}, "N": {"kg": "1", "m": "1", "s": "-2"},
+         "Pa": {"kg": "1", "m": "-1", "s": "-2"}, "K": {"K": "1"}, "1": {}}
+
+
+def _base_unit(unit: str) -> dict[str, str]:
+    """SSP BaseUnit exponents of *unit* ('m/s', 'N.m', 'kg.m2', 'N/m', ...), or {} if not an SI product of powers."""
+    import re
+
+    exps: dict[str, int] = {}
+    numerator, _, denominator = unit.partition("/")
+    for sign, part in ((1, numerator), (-1, denominator)):
+        for factor in filter(None, part.split(".")):
+            m = re.fullmatch(r"([A-Za-z]+)(-?\d*)", factor)
+            if not m or m.group(1) not in _BASE:
+                return {}
+            power = int(m.group(2) or 1) * sign
+            for base, e in _BASE[m.group(1)].items():
+                exps[base] = exps.get(base, 0) + int(e) * power
+    return {k: str(v) for k, v in exps.items() if v}
+
+
+# ------------------------------------------------------------------------------------------------------------ read
+
+@dataclass
+class SspCar:
+    """What an SSP package holds, ready for the master: the system, the run's settings, the track if it has one."""
+
+    system: System
+    settings: object                   # simulate.SimulationSettings
+    track: object | None               # track.TrackIrregularities, for our car
+    placement: object | None           # vehicle.TrackPlacement
+    track_source: str
+    air_spring: dict
+    folder: Path                       # the unpacked package (removed by close())
+
+    def close(self) -> None:
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _unpack(path: Path, dest: Path) -> None:
+    """Unpack the package, refusing any entry that would land outside *dest*."""
+    with zipfile.ZipFile(path) as zf:
+        for info in zf.infolist():
+            name = info.filename
+            target = (dest / name).resolve()
+            if name.startswith(("/", "\\")) or ".." in Path(name).parts or dest.resolve() not in target.parents:
+                raise SspError(f"{path}: entry '{name}' would be written outside the package folder")
+        zf.extractall(dest)
+
+
+def _parameters(element) -> dict:
+    out = {}
+    for binding in element.parameterBindings:
+        if binding.source is not None and not binding.parameterValues:
+            raise SspError(f"component '{element.name}': parameter bindings from '{binding.source}' are not supported")
+        for ps in binding.parameterValues:
+            for p in ps.parameters:
+                prefix = binding.prefix or ""
+                name = p.name[len(prefix):] if prefix and p.name.startswith(prefix) else p.name
+                if p.type == "Real":
+                    out[name] = float(p.value)
+                elif p.type == "Boolean":
+                    out[name] = p.value in ("true", "1")
+                elif p.type in ("Integer", "Enumeration"):
+                    out[name] = int(p.value)
+                else:
+                    raise SspError(f"component '{element.name}': parameter '{p.name}' of type {p.type} is not "
+                                   "supported")
+    return out
+
+
+def read_ssp(path: str | Path) -> SspCar:
+    """Read an SSP 1.0 package into the master's system (validated against the schemas by fmpy's reader)."""
+    from fmpy.ssp.ssd import read_ssd
+
+    from .simulate import SimulationSettings
+    from .track import read_track_csv
+    from .vehicle import TrackPlacement, track_signals
+
+    path = Path(path)
+    if not zipfile.is_zipfile(path):
+        raise SspError(f"{path}: not an SSP package (not a zip file)")
+    try:
+        ssd = read_ssd(str(path), validate=True)
+    except Exception as e:
+        raise SspError(f"{path}: {e}") from None
+    folder = Path(tempfile.mkdtemp(prefix="railcosim-ssp-"))
+    try:
+        _unpack(path, folder)
+        root = etree.parse(str(folder / "SystemStructure.ssd")).getroot()
+        nested = [e for e in ssd.system.elements if not hasattr(e, "source")]
+        if nested:
+            raise SspError(f"{path}: nested systems and signal dictionaries are not supported "
+                           f"({', '.join(e.name for e in nested)})")
+        components, sources = [], []
+        track = placement = None
+        for element in ssd.system.elements:
+            kind = element.type or FMU_TYPE
+            resource = folder / element.source
+            if not resource.is_file():
+                raise SspError(f"{path}: component '{element.name}': no file '{element.source}' in the package")
+            if kind == FMU_TYPE:
+                components.append(Component(element.name, resource, _parameters(element)))
+            elif kind == TRACK_TYPE:
+                p = _parameters(element)
+                offsets = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("offset.")}
+                track = read_track_csv(resource, p["ds"])
+                placement = TrackPlacement(speed=p["speed"], offsets=offsets, start=p["start"], ramp=p["ramp"])
+                sources.append(Source(element.name, track_signals(track, placement)))
+            else:
+                raise SspError(f"{path}: component '{element.name}' is of type '{kind}'; FMUs "
+                               f"({FMU_TYPE}) and the railcosim track are supported")
+        connections = []
+        for c in ssd.system.connections:
+            if c.startElement is None or c.endElement is None:
+                raise SspError(f"{path}: connection {c.startConnector} -> {c.endConnector} goes to the system's own "
+                               "connectors; only connections between components are supported")
+            if getattr(c, "linearTransformation", None) is not None:
+                raise SspError(f"{path}: connection {c.startElement}.{c.startConnector} -> {c.endElement}."
+                               f"{c.endConnector} has a linear transformation, which is not supported")
+            connections.append(Connection(f"{c.startElement}.{c.startConnector}", f"{c.endElement}.{c.endConnector}"))
+        settings, track_source, air_spring = _settings(root, path)
+        if settings is None:
+            stop = root.find("ssd:DefaultExperiment", NS)
+            if stop is None or stop.get("stopTime") is None:
+                raise SspError(f"{path}: no DefaultExperiment stopTime: how long to run is not known")
+            settings = SimulationSettings(duration_s=float(stop.get("stopTime")), settle_s=0.0,
+                                          comfort_window_s=float(stop.get("stopTime")))
+        return SspCar(System(components=components, connections=connections, sources=sources), settings, track,
+                      placement, track_source, air_spring, folder)
+    except Exception:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+
+
+def _settings(root, path: Path):
+    import ast
+
+    from .simulate import SimulationSettings
+
+    for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
+        if a.get("type") != SETTINGS_ANNOTATION:
+            continue
+        e = a.find("{urn:railcosim}Simulation")
+        if e is None:
+            raise SspError(f"{path}: annotation {SETTINGS_ANNOTATION} has no Simulation element")
+        fields = SimulationSettings.__dataclass_fields__
+        values = {}
+        for key, text in e.attrib.items():
+            if key in fields:
+                values[key] = text if fields[key].type in ("str", str) else ast.literal_eval(text)
+        return (SimulationSettings(**values), e.get("track_source", ""),
+                ast.literal_eval(e.get("air_spring", "{}")))
+    return None, "", {}
+
+
+# ------------------------------------------------------------------------------------------------------------- run
+
+def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True) -> dict:
+    """Run an SSP package and write its results. Our car (the track and the sensors' instances present) gets the
+    full ride-comfort evaluation of ``simulate.run_scenario``; any other system its connected outputs as a time
+    series (``timeseries.csv``) and ``summary.json`` with their final values."""
+    import time
+
+    from .master import Master
+    from .results import write_json, write_text
+    from .simulate import _csv, run_vehicle
+    from .vehicle import SENSORS, Vehicle, car_record
+
+    started = time.perf_counter()
+    path, out_dir = Path(path), Path(out_dir)
+    car = read_ssp(path)
+    try:
+        names = {c.name for c in car.system.components}
+        title = etree.parse(str(car.folder / "SystemStructure.ssd")).getroot().get("name", path.stem)
+        s = car.settings
+        if car.track is not None and {ref.split(".")[0] for ref, _ in SENSORS.values()} <= names:
+            offsets = [car.placement.offsets[k] for k in sorted(car.placement.offsets)]
+            vehicle = Vehicle(system=car.system, record=car_record(), speed=car.placement.speed, offsets=offsets,
+                              track_source=car.track_source, track=car.track, placement=car.placement)
+            about = {"scenario": str(path), "title": title, "air_spring": car.air_spring}
+            return run_vehicle(vehicle, s, about, out_dir, show_progress, started=started)
+        (out_dir / "summary.json").unlink(missing_ok=True)
+        outputs = sorted({c.source for c in car.system.connections if c.source.split(".")[0] in names})
+        master = Master(car.system, s.macro_step_s, order=s.order, extrapolation=s.extrapolation, record=outputs,
+                        output_interval=s.output_interval_s)
+        result = master.run(s.duration_s)
+        write_text(out_dir / "timeseries.csv", _csv({"time_s": result.time, **result.values}))
+        summary = {"ssp": str(path), "title": title, "simulated_s": float(result.time[-1]),
+                   "macro_step_s": s.macro_step_s, "final": {k: float(v[-1]) for k, v in result.values.items()},
+                   "wall_s": time.perf_counter() - started, "files": ["timeseries.csv"]}
+        write_json(out_dir / "summary.json", summary)
+        return summary
+    finally:
+        car.close()

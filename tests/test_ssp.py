@@ -1,0 +1,106 @@
+"""SSP 1.0 packages: the flagship car round-trips through one to the same result; a package written by hand, as
+another tool would write it, runs; a package that would unpack outside its folder is refused."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from lxml import etree
+
+from railcosim.paths import scenarios_dir
+from railcosim.scenario import load_scenario
+from railcosim.simulate import run_scenario
+from railcosim.ssp import SspError, export_ssp, read_ssp, run_ssp, validate_ssd
+
+SHORT = ["simulation.duration_s=7.0", "simulation.settle_s=2.0"]
+
+
+def test_the_flagship_round_trips_through_ssp_to_the_same_result(tmp_path):
+    scenario = load_scenario(scenarios_dir() / "straight-80kmh.toml", SHORT)
+    package = export_ssp(scenario, tmp_path / "car.ssp")
+    with zipfile.ZipFile(package) as zf:
+        names = set(zf.namelist())
+        root = etree.fromstring(zf.read("SystemStructure.ssd"))
+    assert {"SystemStructure.ssd", "resources/AirSpring.fmu", "resources/Bogie.fmu", "resources/Carbody.fmu",
+            "resources/TrackContact.fmu", "resources/track.csv"} <= names
+    assert validate_ssd(root) == []
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon"}
+    assert len(root.findall(".//ssd:Component", ns)) == 12  # 11 units and the track
+    f3 = root.find(".//ssd:Component[@name='airSpring11']/ssd:Connectors/ssd:Connector[@name='f[3]']", ns)
+    assert f3.get("kind") == "output" and f3.find("ssc:Real", ns).get("unit") == "N"
+    newton = root.find("ssd:Units/ssc:Unit[@name='N']/ssc:BaseUnit", ns)
+    assert (newton.get("kg"), newton.get("m"), newton.get("s")) == ("1", "1", "-2")
+
+    from_ssp = run_ssp(package, tmp_path / "ssp", show_progress=False)
+    from_toml = run_scenario(scenario, tmp_path / "toml", show_progress=False)
+    assert from_ssp["wz_vertical_mean"] == from_toml["wz_vertical_mean"]  # bit for bit: the same system
+    assert from_ssp["wz_lateral_mean"] == from_toml["wz_lateral_mean"]
+
+
+def test_a_package_written_by_another_tool_runs(tmp_path):
+    from test_master import MASS, COUPLER, P1, P2, foreign_fmu, system
+
+    from railcosim.master import Master
+
+    mass, coupler = foreign_fmu(tmp_path, "Mass", MASS, []), foreign_fmu(tmp_path, "Coupler", COUPLER, ["-DCOUPLER"])
+
+    def params(p):
+        return "".join(f'<ssv:Parameter name="{k}"><ssv:Real value="{v}"/></ssv:Parameter>' for k, v in p.items())
+
+    ssd = f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="oscillators">
+  <ssd:System name="root">
+    <ssd:Elements>
+      <ssd:Component name="a" source="resources/Mass.fmu">
+        <ssd:Connectors><ssd:Connector name="x" kind="output"/><ssd:Connector name="v" kind="output"/>
+          <ssd:Connector name="F_in" kind="input"/></ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="a"><ssv:Parameters>{params(P1)}</ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="b" source="resources/Coupler.fmu">
+        <ssd:Connectors><ssd:Connector name="x_in" kind="input"/><ssd:Connector name="v_in" kind="input"/>
+          <ssd:Connector name="F_out" kind="output"/></ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="b"><ssv:Parameters>{params(P2)}</ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="x" endElement="b" endConnector="x_in"/>
+      <ssd:Connection startElement="a" startConnector="v" endElement="b" endConnector="v_in"/>
+      <ssd:Connection startElement="b" startConnector="F_out" endElement="a" endConnector="F_in"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="2.0"/>
+</ssd:SystemStructureDescription>"""
+    package = tmp_path / "oscillators.ssp"
+    with zipfile.ZipFile(package, "w") as zf:
+        zf.writestr("SystemStructure.ssd", ssd)
+        zf.write(mass, "resources/Mass.fmu")
+        zf.write(coupler, "resources/Coupler.fmu")
+    summary = run_ssp(package, tmp_path / "out", show_progress=False)
+    direct = Master(system((mass, coupler)), 1e-3, record=["a.x"], output_interval=1e-3).run(2.0)
+    assert summary["simulated_s"] == pytest.approx(2.0)
+    assert summary["final"]["a.x"] == direct["a.x"][-1]
+    series = np.genfromtxt(tmp_path / "out" / "timeseries.csv", delimiter=",", names=True)
+    assert np.ptp(series["ax"]) > 1e-3  # the masses swing: the run is not of a system at rest
+
+
+def test_a_package_entry_outside_its_folder_is_refused(tmp_path):
+    scenario = load_scenario(scenarios_dir() / "straight-80kmh.toml", SHORT)
+    package = export_ssp(scenario, tmp_path / "car.ssp")
+    hostile = tmp_path / "hostile.ssp"
+    with zipfile.ZipFile(package) as src, zipfile.ZipFile(hostile, "w") as dst:
+        for name in src.namelist():
+            dst.writestr(name, src.read(name))
+        dst.writestr("../../escaped.txt", "outside")
+    with pytest.raises(SspError, match="outside the package folder"):
+        read_ssp(hostile)
+    assert not (tmp_path.parent / "escaped.txt").exists()
