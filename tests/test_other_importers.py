@@ -2,8 +2,8 @@
 org.siani.javafmi:fmu-wrapper from Maven Central, on the machine's Java), with the same results.
 
 Tolerance: 1e-9 of each output's range (plus 1e-12 absolute). The same binary under the same calls gives the same
-doubles; the tolerance only leaves room for an importer that prints decimals (Java's shortest exact decimal is
-read back exactly)."""
+doubles but for the communication points, which the two importers add up differently (a unit in the last place;
+measured: 7e-11 N on forces of 1e5 N); Java prints each value as its shortest exact decimal."""
 
 from __future__ import annotations
 
