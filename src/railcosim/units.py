@@ -43,6 +43,11 @@ def _acquire(path: Path) -> _Unpacked:
     key = (str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
     entry = _UNPACKED.get(key)
     if entry is None:
+        from .validate import unsafe_archive
+
+        unsafe = unsafe_archive(path)
+        if unsafe:
+            raise UnitError(f"{path}: refused, not unpacked: " + "; ".join(unsafe))
         md = read_model_description(str(path))
         if md.coSimulation is None:
             raise UnitError(f"{path}: not a Co-Simulation FMU (no <CoSimulation> element)")

@@ -7,7 +7,13 @@ bit for bit; two instances in one process do not disturb each other.
 
 The first four only read files. The others call into the binary, which may be foreign and may crash: they run in
 a child process (multiprocessing, 'spawn'), which sends back plain data, so that a crash becomes a failed check
-("crashed with signal 11 (SIGSEGV) in fmi2DoStep") and not the end of the validator.
+("crashed with signal 11 (SIGSEGV) in fmi2DoStep") and not the end of the validator. ``static=True`` (``--static``)
+checks an FMU without ever loading its binary: the exports come from nm, the last three checks are skipped.
+
+An FMU is untrusted input. Before anything reads it further: an archive entry that would land outside the folder
+it is unpacked into (an absolute path, a ``..`` part, a drive letter, a symbolic link) or that unpacks to more than
+MAX_UNPACKED_BYTES refuses the FMU, and so does a modelDescription.xml with a DOCTYPE (FMI needs none; it is where
+external entities and entity bombs live). Our own XML parser resolves no entities and reads no network in any case.
 """
 
 from __future__ import annotations
@@ -32,7 +38,9 @@ from typing import Callable
 
 from lxml import etree
 
-__all__ = ["Check", "validate_fmu", "format_report", "main", "FMI2_CS_FUNCTIONS"]
+__all__ = ["Check", "validate_fmu", "format_report", "main", "FMI2_CS_FUNCTIONS", "unsafe_archive"]
+
+MAX_UNPACKED_BYTES = 2 * 1024 ** 3  # 2 GiB: more than any unit needs, less than a zip bomb
 
 FMI2_CS_FUNCTIONS = (
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
@@ -101,6 +109,33 @@ def _not_an_fmu(path: Path) -> str | None:
     if not zipfile.is_zipfile(path):
         return f"{path}: not an FMU (not a zip file)"
     return None
+
+
+def unsafe_archive(path: Path) -> list[str]:
+    """Why unpacking *path* (a zip) would be unsafe, one reason per bad entry; [] if it is safe."""
+    import stat
+
+    problems, total = [], 0
+    with zipfile.ZipFile(path) as zf:
+        for info in zf.infolist():
+            name = info.filename
+            parts = name.replace("\\", "/").split("/")
+            if name.startswith(("/", "\\")) or re.match(r"^[A-Za-z]:", name):
+                problems.append(f"entry '{name}' has an absolute path")
+            elif ".." in parts:
+                problems.append(f"entry '{name}' climbs out of the folder ('..')")
+            if stat.S_ISLNK(info.external_attr >> 16):
+                problems.append(f"entry '{name}' is a symbolic link")
+            total += info.file_size
+        if total > MAX_UNPACKED_BYTES:
+            problems.append(f"the entries unpack to {total / 1024 ** 3:.1f} GiB (more than "
+                            f"{MAX_UNPACKED_BYTES / 1024 ** 3:.0f} GiB: a zip bomb?)")
+        if not problems and "modelDescription.xml" in zf.namelist():
+            head = zf.open("modelDescription.xml").read(1 << 16)
+            if re.search(rb"<!DOCTYPE", head, re.IGNORECASE):
+                problems.append("modelDescription.xml has a DOCTYPE (entity declarations are how XML reads other "
+                                "files or expands to gigabytes; FMI 2.0 needs none)")
+    return problems
 
 
 def _parser() -> etree.XMLParser:
@@ -235,7 +270,7 @@ def _exported_by_nm(library: Path) -> set[str] | None:
     return names
 
 
-def _check_exports(plan: _Plan | None, reason: str | None) -> Check:
+def _check_exports(plan: _Plan | None, reason: str | None, static: bool = False) -> Check:
     """Check 4: the platform binary exists and exports every FMI 2.0 Co-Simulation function."""
     if plan is None:
         return Check(CHECK_NAMES[3], False, f"not run: {reason}")
@@ -244,6 +279,9 @@ def _check_exports(plan: _Plan | None, reason: str | None) -> Check:
         return Check(CHECK_NAMES[3], False, f"{relative} is missing")
     names = _exported_by_nm(library)
     how = "nm"
+    if names is None and static:
+        return Check(CHECK_NAMES[3], False, f"{relative}: nm cannot read it (or is missing), and --static does not "
+                                            "load the binary to look")
     if names is None:
         # loading runs the library's constructors, so ctypes looks in a child process too
         passed, result = _run_in_children(plan, ["exports"])["exports"]
@@ -610,8 +648,9 @@ _TASKS = {"exports": _task_exports, "life cycle": _task_life_cycle, "FMU state r
 # ------------------------------------------------------------------------------------------ the validator
 
 
-def validate_fmu(path: str | Path, instances_test: bool = True) -> list[Check]:
-    """Validate an FMI 2.0 Co-Simulation FMU; one Check per check, in order. Never raises for a bad FMU.
+def validate_fmu(path: str | Path, instances_test: bool = True, static: bool = False) -> list[Check]:
+    """Validate an FMI 2.0 Co-Simulation FMU; one Check per check, in order. Never raises for a bad FMU. With
+    *static* the binary is never loaded (nor its constructors run): the checks that call it are skipped.
 
     The binary checks start 'spawn' child processes, which import the caller's main module again: call this from
     under ``if __name__ == "__main__":`` in a script (the CLI does).
@@ -620,6 +659,13 @@ def validate_fmu(path: str | Path, instances_test: bool = True) -> list[Check]:
     problem = _not_an_fmu(path)
     if problem:
         return [Check(CHECK_NAMES[0], False, problem)] + _not_run(CHECK_NAMES[1:], problem)
+    try:
+        unsafe = unsafe_archive(path)
+    except (OSError, zipfile.BadZipFile, RuntimeError) as e:
+        unsafe = [f"cannot read the archive: {e}"]
+    if unsafe:
+        why = f"{path.name} is refused, unread and unpacked: " + "; ".join(unsafe)
+        return [Check(CHECK_NAMES[0], False, why)] + _not_run(CHECK_NAMES[1:], "the FMU was refused")
     try:
         root, reason = _read_description(path), None
     except _Failed as e:
@@ -632,17 +678,20 @@ def validate_fmu(path: str | Path, instances_test: bool = True) -> list[Check]:
         plan, why = None, None
         try:
             with zipfile.ZipFile(path) as zf:
-                zf.extractall(tmp)  # extractall drops absolute paths and '..': a foreign zip stays inside tmp
+                zf.extractall(tmp)  # its entries were checked to stay inside tmp
             plan = _make_plan(root, Path(tmp))
         except _Failed as e:
             why = str(e)
         except (OSError, zipfile.BadZipFile, RuntimeError) as e:
             why = f"cannot extract the FMU: {e}"
-        checks.append(_check_exports(plan, why))
+        checks.append(_check_exports(plan, why, static))
         if plan is not None and not Path(plan.library).is_file():
             why = f"no binary {_relative(plan)}"
         if why:
             return checks + _not_run(CHECK_NAMES[4:], why)
+        if static:
+            return checks + [Check(name, True, "skipped (--static: the binary is not loaded)")
+                             for name in CHECK_NAMES[4:]]
         checks += _binary_checks(plan, _capabilities(root), instances_test)  # type: ignore[arg-type]
     return checks
 
@@ -696,6 +745,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("fmu", nargs="+", type=Path, help="the FMU file(s) to validate")
     parser.add_argument("--json", metavar="FILE", type=Path, help="also write the checks as JSON to FILE")
     parser.add_argument("--no-instances", action="store_true", help="skip the two-instances check")
+    parser.add_argument("--static", action="store_true",
+                        help="never load the binary: the checks that read files only (exports by nm)")
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse has printed its message; a caller wants the code, not an exit
@@ -707,7 +758,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     reports = []
     for fmu in args.fmu:
-        checks = validate_fmu(fmu, instances_test=not args.no_instances)
+        checks = validate_fmu(fmu, instances_test=not args.no_instances, static=args.static)
         print(f"{fmu}\n{format_report(checks)}")
         reports.append({"fmu": str(fmu), "passed": all(c.passed for c in checks),
                         "checks": [asdict(c) for c in checks]})
