@@ -132,28 +132,28 @@
       <Real unit="m/s" derivative="17"/>
     </ScalarVariable>
     <ScalarVariable name="reservoirVolume" valueReference="40" description="Reservoir volume V_r0 (0 = no reservoir: the air spring is a plain spring)" causality="parameter" variability="fixed">
-      <Real unit="m3" start="0.04"/>
+      <Real min="0.0" max="2.0" unit="m3" start="0.04"/>
     </ScalarVariable>
     <ScalarVariable name="bagVolume" valueReference="41" description="Air spring (bag) volume V_b0, Table 2" causality="parameter" variability="fixed">
-      <Real unit="m3" start="0.064"/>
+      <Real min="0.005" max="1.0" unit="m3" start="0.064"/>
     </ScalarVariable>
     <ScalarVariable name="pipeLength" valueReference="42" description="Length l_s of the pipe between bag and reservoir" causality="parameter" variability="fixed">
-      <Real unit="m" start="2.2"/>
+      <Real min="0.01" max="50.0" unit="m" start="2.2"/>
     </ScalarVariable>
     <ScalarVariable name="pipeDiameter" valueReference="43" description="Inner diameter d_s of the connecting pipe; A_s = pi*d_s^2/4" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.04"/>
+      <Real min="0.002" max="0.3" unit="m" start="0.04"/>
     </ScalarVariable>
     <ScalarVariable name="effectiveArea" valueReference="44" description="Effective area A_e of the air spring, Table 2" causality="parameter" variability="fixed">
-      <Real unit="m2" start="0.291"/>
+      <Real min="0.01" max="2.0" unit="m2" start="0.291"/>
     </ScalarVariable>
     <ScalarVariable name="effectiveAreaSlope" valueReference="45" description="Slope dA_e/dz of the effective area against compression, eqs. (7)-(8)" causality="parameter" variability="fixed">
       <Real unit="m2/m" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="pressure" valueReference="46" description="Absolute air pressure p0 at the design height, Table 2" causality="parameter" variability="fixed">
-      <Real unit="Pa" start="380600.0"/>
+      <Real min="100000.0" max="3000000.0" unit="Pa" start="380600.0"/>
     </ScalarVariable>
     <ScalarVariable name="ambientPressure" valueReference="47" description="Ambient pressure pa; p_g = p0 - pa is the gauge pressure" causality="parameter" variability="fixed">
-      <Real unit="Pa" start="101325.0"/>
+      <Real min="50000.0" max="120000.0" unit="Pa" start="101325.0"/>
     </ScalarVariable>
     <ScalarVariable name="airDensity" valueReference="48" description="Density rho of the air at p0, Table 2" causality="parameter" variability="fixed">
       <Real unit="kg/m3" start="4.523"/>
@@ -162,7 +162,7 @@
       <Real unit="1" start="3.4727"/>
     </ScalarVariable>
     <ScalarVariable name="polytropicIndex" valueReference="50" description="Polytropic index n of the air, eqs. (7)-(8)" causality="parameter" variability="fixed">
-      <Real unit="1" start="1.4"/>
+      <Real min="1.0" max="1.67" unit="1" start="1.4"/>
     </ScalarVariable>
     <ScalarVariable name="auxiliaryStiffness" valueReference="51" description="Stiffness K_auxiliary of the auxiliary (emergency) spring in series with the air, Table 2" causality="parameter" variability="fixed">
       <Real unit="N/m" start="8234000.0"/>
@@ -192,7 +192,7 @@
       <Real unit="N.s/m" start="1109.0"/>
     </ScalarVariable>
     <ScalarVariable name="height" valueReference="60" description="Working height h of the air spring, for K_eQchi = 0.7*(K_eQ*h + weight)" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.25"/>
+      <Real min="0.05" max="1.5" unit="m" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="rollCouplingFactor" valueReference="61" description="Factor of K_eQchi = factor*(K_eQ*h + weight) [1]" causality="parameter" variability="fixed">
       <Real unit="1" start="0.7"/>
@@ -213,7 +213,7 @@
     <ScalarVariable name="calibration.Kvz" valueReference="68" description="Factor on the air-column stiffness of eq. (8): tested/estimated at the reference geometry (1 = eq. (8) as printed)" causality="parameter" variability="fixed"><Real unit="1" start="1.0"/></ScalarVariable>
     <ScalarVariable name="calibration.Cz" valueReference="69" description="Factor on the pipe damper of eq. (9): tested/estimated at the reference geometry (1 = eq. (9) as printed)" causality="parameter" variability="fixed"><Real unit="1" start="1.0"/></ScalarVariable>
     <ScalarVariable name="integrator.stepSize" valueReference="66" description="Step of the fixed-step RK4 integrator inside fmi2DoStep; a communication step is split into equal steps no longer than this" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.0001"/>
+      <Real min="1e-07" max="0.01" unit="s" start="0.0001"/>
     </ScalarVariable>
     <ScalarVariable name="useTestedSet" valueReference="1" causality="parameter" variability="fixed" description="true: use the tested set tested.M, tested.Kez, tested.Kvz, tested.Cz (Figs. 12-14); false: derive them from the geometry with eqs. (6)-(9)">
       <Boolean start="false"/>

@@ -380,7 +380,7 @@
       <Real unit="m/s" derivative="88"/>
     </ScalarVariable>
     <ScalarVariable name="mass" valueReference="300" description="Bogie frame mass, Table 1" causality="parameter" variability="fixed">
-      <Real unit="kg" start="2841.3"/>
+      <Real min="100.0" max="20000.0" unit="kg" start="2841.3"/>
     </ScalarVariable>
     <ScalarVariable name="inertia[1]" valueReference="301" description="Frame roll inertia, Table 1" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="1030.0"/>
@@ -395,7 +395,7 @@
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="wheelbase" valueReference="305" description="Distance of the two wheelsets; they sit at x = +-wheelbase/2 from the frame centre (assumed, typical of a DMU trailer bogie)" causality="parameter" variability="fixed">
-      <Real unit="m" start="2.5"/>
+      <Real min="1.0" max="4.0" unit="m" start="2.5"/>
     </ScalarVariable>
     <ScalarVariable name="axleBox.y" valueReference="306" description="Lateral position +-y of the axle boxes and primary suspension (assumed)" causality="parameter" variability="fixed">
       <Real unit="m" start="1.0"/>
@@ -524,7 +524,7 @@
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="integrator.stepSize" valueReference="348" description="Step of the fixed-step RK4 integrator inside fmi2DoStep (the frame on its primary suspension reaches about 30 Hz: w h = 0.09)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.0005"/>
+      <Real min="1e-07" max="0.01" unit="s" start="0.0005"/>
     </ScalarVariable>
     <ScalarVariable name="primary.preload" valueReference="400" description="Static vertical force of each primary axle box: (frame weight + secondary.staticLoad)/4" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>

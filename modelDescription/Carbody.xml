@@ -215,7 +215,7 @@
       <Real unit="rad/s2" derivative="30"/>
     </ScalarVariable>
     <ScalarVariable name="mass" valueReference="200" description="Carbody mass, Table 1" causality="parameter" variability="fixed">
-      <Real unit="kg" start="33142.0"/>
+      <Real min="1000.0" max="200000.0" unit="kg" start="33142.0"/>
     </ScalarVariable>
     <ScalarVariable name="inertia[1]" valueReference="201" description="Roll inertia Ixx about the centre of gravity, Table 1" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="30000.0"/>
@@ -230,7 +230,7 @@
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="interface.x" valueReference="205" description="Half distance of the bogie centres: the front interface point is at x = +interface.x, the rear at -interface.x (assumed; the paper does not give it)" causality="parameter" variability="fixed">
-      <Real unit="m" start="9.5"/>
+      <Real min="-30.0" max="30.0" unit="m" start="9.5"/>
     </ScalarVariable>
     <ScalarVariable name="interface.z" valueReference="206" description="Height of the secondary interface points (air spring tops) above the carbody centre of gravity (assumed)" causality="parameter" variability="fixed">
       <Real unit="m" start="-0.8"/>
@@ -263,7 +263,7 @@
       <Real unit="m" start="-0.8"/>
     </ScalarVariable>
     <ScalarVariable name="integrator.stepSize" valueReference="216" description="Step of the fixed-step RK4 integrator inside fmi2DoStep (the carbody modes are below 10 Hz)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.001"/>
+      <Real min="1e-07" max="0.01" unit="s" start="0.001"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -278,7 +278,7 @@
       <Real unit="m"/>
     </ScalarVariable>
     <ScalarVariable name="mass" valueReference="300" description="Wheelset mass, Table 1" causality="parameter" variability="fixed">
-      <Real unit="kg" start="1747.0"/>
+      <Real min="300.0" max="5000.0" unit="kg" start="1747.0"/>
     </ScalarVariable>
     <ScalarVariable name="inertia[1]" valueReference="301" description="Wheelset roll inertia, Table 1" causality="parameter" variability="fixed">
       <Real unit="kg.m2" start="1098.0"/>
@@ -296,7 +296,7 @@
       <Real unit="m/s" start="22.2222222222"/>
     </ScalarVariable>
     <ScalarVariable name="nominalRadius" valueReference="306" description="Nominal rolling radius r0 of the wheels (assumed: a new DMU trailer wheel); the contact table is built for it" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.43"/>
+      <Real min="0.2" max="0.7" unit="m" start="0.43"/>
     </ScalarVariable>
     <ScalarVariable name="contactHalfDistance" valueReference="307" description="Lateral half distance b0 of the nominal contact points (about half the 1.5 m of S1002 on UIC60 at 1435 mm); the table gives the actual lever" causality="parameter" variability="fixed">
       <Real unit="m" start="0.75"/>
@@ -341,7 +341,7 @@
       <Real unit="N.s/m" start="20000.0"/>
     </ScalarVariable>
     <ScalarVariable name="integrator.stepSize" valueReference="321" description="Step of the fixed-step RK4 integrator inside fmi2DoStep: the rail on the Hertz spring reaches about 450 Hz (w h = 0.55; 0.1 ms gives the same Wz to four digits)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.0002"/>
+      <Real min="1e-07" max="0.01" unit="s" start="0.0002"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -123,3 +123,35 @@ def test_missing_extended_file_names_who_extends_it(tmp_path):
     p = write(tmp_path, 'extends = "nowhere.toml"\n')
     with pytest.raises(ScenarioError, match=r"nowhere.toml: scenario file not found \(extended by .*s.toml\)"):
         load_scenario(p)
+
+
+def test_a_value_outside_its_physical_range_is_named_with_a_hint(tmp_path):
+    p = write(tmp_path, '[air_spring]\nreservoirVolume = 0.04\npipeDiameter = 40.0\n')
+    with pytest.raises(ScenarioError) as e:
+        unit_parameters(load_scenario(p), "air_spring", "AirSpring")
+    text = str(e.value)
+    assert text.startswith(f"{p}:3: air_spring.pipeDiameter: pipeDiameter = 40.0 m is outside its physical range "
+                           "[0.002, 0.3] m")
+    assert 'given in mm? 40 mm = 0.04 m: write "40 mm" or 0.04' in text
+
+
+def test_a_value_with_a_unit_is_converted_and_a_wrong_dimension_refused(tmp_path):
+    p = write(tmp_path, '[air_spring]\nreservoirVolume = "80 L"\npipeDiameter = "40 mm"\npressure = "3.806 bar"\n')
+    values = unit_parameters(load_scenario(p), "air_spring", "AirSpring")
+    assert values["reservoirVolume"] == pytest.approx(0.08) and values["pipeDiameter"] == pytest.approx(0.04)
+    assert values["pressure"] == pytest.approx(380600.0)
+    p = write(tmp_path, '[air_spring]\npipeLength = "2.2 kg"\n')
+    with pytest.raises(ScenarioError, match=r"s.toml:2: air_spring.pipeLength: pipeLength is in m: '2.2 kg' has "
+                                            r"the dimension of kg, not of m"):
+        unit_parameters(load_scenario(p), "air_spring", "AirSpring")
+    p = write(tmp_path, '[air_spring]\npipeLength = "2.2 furlongs"\n')
+    with pytest.raises(ScenarioError, match="'furlongs' is not a unit this tool knows"):
+        unit_parameters(load_scenario(p), "air_spring", "AirSpring")
+
+
+def test_a_missing_track_file_is_named(tmp_path):
+    from railcosim.simulate import run_scenario
+
+    p = write(tmp_path, f'extends = "{scenarios_dir() / "straight-80kmh.toml"}"\n\n[track]\nfile = "nowhere.csv"\n')
+    with pytest.raises(ScenarioError, match=r"s.toml:4: track.file: file not found: .*nowhere.csv"):
+        run_scenario(load_scenario(p), tmp_path / "out", show_progress=False)

@@ -66,6 +66,8 @@ class Variable:
     derivative_of: int | None  # 1-based index in ModelVariables
     line: int
     description: str = ""
+    min: float | None = None  # the physical range, where the XML gives one
+    max: float | None = None
 
     @property
     def c_name(self) -> str:
@@ -142,6 +144,8 @@ def _describe(tree: etree._ElementTree, xml: Path) -> UnitDescription:
             initial=sv.get("initial"), start=typ.get("start"), unit=typ.get("unit"),
             derivative_of=int(typ.get("derivative")) if typ.get("derivative") else None,
             line=sv.sourceline or 0, description=sv.get("description", ""),
+            min=float(typ.get("min")) if typ.get("min") is not None else None,
+            max=float(typ.get("max")) if typ.get("max") is not None else None,
         )
         key = (_type_class(v.type), vr)
         if key in seen:

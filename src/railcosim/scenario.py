@@ -8,6 +8,7 @@ their modelDescription names (SI units), so one parameter has one name from the 
 from __future__ import annotations
 
 import difflib
+import math
 import functools
 import re
 import sys
@@ -232,23 +233,56 @@ def _unit_parameter_table(unit: str) -> dict:
     return {v.name: v for v in read_unit(unit).variables if v.causality == "parameter"}
 
 
-def check_unit_parameter(scenario: Scenario, where: str, unit: str, name: str, value: Any) -> None:
-    """*name* must be a parameter of *unit* and *value* of its type; *where* is the dotted key for the message."""
+def check_unit_parameter(scenario: Scenario, where: str, unit: str, name: str, value: Any) -> Any:
+    """*name* must be a parameter of *unit* and *value* of its type and within its physical range (min, max in the
+    modelDescription); a Real may be given with a unit, ``"40 mm"``. Returns the value (SI); *where* is the dotted
+    key for the message."""
     params = _unit_parameter_table(unit)
     if name not in params:
         close = difflib.get_close_matches(name, list(params), n=1)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise scenario.error(where, f"{unit} has no parameter '{name}'{hint}")
     v = params[name]
+    if v.type == "Real" and isinstance(value, str):
+        from .quantities import QuantityError, to_si
+
+        try:
+            value = to_si(value, v.unit or "1")
+        except QuantityError as e:
+            raise scenario.error(where, f"{name} is in {v.unit or 'no unit'}: {e}") from None
     ok = isinstance(value, bool) if v.type == "Boolean" else (
         isinstance(value, (int, float)) and not isinstance(value, bool))
     if not ok:
         raise scenario.error(where, f"{name} expects a {v.type} ({v.unit or 'no unit'}), got {value!r}")
+    low = v.min if v.min is not None else -math.inf
+    high = v.max if v.max is not None else math.inf
+    if v.type == "Real" and not low <= value <= high:
+        hint = ""
+        for factor, prefix in ((1e-3, "milli"), (1e-2, "centi"), (1e3, "kilo")):
+            if low <= value * factor <= high:
+                given = _prefixed(prefix, v.unit)
+                hint = (f"; given in {given}? {value:g} {given} = {value * factor:g} {v.unit}: write "
+                        f"\"{value:g} {given}\" or {value * factor:g}")
+                break
+        raise scenario.error(where, f"{name} = {value!r} {v.unit or ''} is outside its physical range "
+                                    f"[{_fmt(low)}, {_fmt(high)}] {v.unit or ''}{hint}".replace(" ;", ";"))
+    return float(value) if v.type == "Real" else value
+
+
+def _fmt(x: float) -> str:
+    return "-inf" if x == -math.inf else "inf" if x == math.inf else f"{x:g}"
+
+
+def _prefixed(prefix_name: str, unit: str | None) -> str:
+    if unit == "m3" and prefix_name == "milli":
+        return "L"
+    return {"milli": "m", "centi": "c", "kilo": "k"}[prefix_name] + (unit or "")
 
 
 def unit_parameters(scenario: Scenario, section: str, unit: str) -> dict[str, Any]:
-    """The start values a scenario table gives a unit, each checked against the unit's modelDescription."""
+    """The start values a scenario table gives a unit, each checked against the unit's modelDescription; a value
+    with a unit (``"40 mm"``) converted to the variable's SI unit."""
     values = dict(scenario.get(section) or {})
     for name, value in values.items():
-        check_unit_parameter(scenario, f"{section}.{name}", unit, name, value)
+        values[name] = check_unit_parameter(scenario, f"{section}.{name}", unit, name, value)
     return values

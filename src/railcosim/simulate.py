@@ -65,6 +65,8 @@ def track_of(scenario: Scenario, length_m: float):
     ds = float(t.get("ds_m", 0.05))
     if "file" in t:
         path = (scenario.path.parent / t["file"]).resolve()
+        if not path.is_file():
+            raise scenario.error("track.file", f"file not found: {path}")
         track = read_track_csv(path, ds)
         if track.s[-1] - track.s[0] < length_m:
             raise scenario.error("track.file", f"{path} covers {track.s[-1] - track.s[0]:.0f} m; the run needs "

@@ -26,6 +26,7 @@ from pathlib import Path
 from lxml import etree
 
 from .master import Component, Connection, Source, System
+from .quantities import base_exponents
 
 __all__ = ["export_ssp", "read_ssp", "run_ssp", "SspError", "SspCar", "validate_ssd"]
 
@@ -165,7 +166,7 @@ def export_ssp(scenario, out: str | Path) -> Path:
     units = etree.SubElement(root, _q("ssd", "Units"))
     for unit in sorted(u for u in all_units if u):
         u = etree.SubElement(units, _q("ssc", "Unit"), name=unit)
-        etree.SubElement(u, _q("ssc", "BaseUnit"), **_base_unit(unit))
+        etree.SubElement(u, _q("ssc", "BaseUnit"), **{k: str(v) for k, v in base_exponents(unit).items()})
     etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(float(s.duration_s)))
     annotations = etree.SubElement(root, _q("ssd", "Annotations"))
     annotation = etree.SubElement(annotations, _q("ssc", "Annotation"), type=SETTINGS_ANNOTATION)
@@ -192,28 +193,6 @@ def export_ssp(scenario, out: str | Path) -> Path:
             zf.writestr(zipfile.ZipInfo(name, date_time=(2000, 1, 1, 0, 0, 0)), resources[name])
     atomic_write(out, buffer.getvalue())
     return out
-
-
-# base units of the SI units the units use (SSP's ssc:BaseUnit exponents)
-_BASE = {"m": {"m": "1"}, "s": {"s": "1"}, "kg": {"kg": "1"}, "rad": {"rad": "1"}, "N": {"kg": "1", "m": "1", "s": "-2"},
-         "Pa": {"kg": "1", "m": "-1", "s": "-2"}, "K": {"K": "1"}, "1": {}}
-
-
-def _base_unit(unit: str) -> dict[str, str]:
-    """SSP BaseUnit exponents of *unit* ('m/s', 'N.m', 'kg.m2', 'N/m', ...), or {} if not an SI product of powers."""
-    import re
-
-    exps: dict[str, int] = {}
-    numerator, _, denominator = unit.partition("/")
-    for sign, part in ((1, numerator), (-1, denominator)):
-        for factor in filter(None, part.split(".")):
-            m = re.fullmatch(r"([A-Za-z]+)(-?\d*)", factor)
-            if not m or m.group(1) not in _BASE:
-                return {}
-            power = int(m.group(2) or 1) * sign
-            for base, e in _BASE[m.group(1)].items():
-                exps[base] = exps.get(base, 0) + int(e) * power
-    return {k: str(v) for k, v in exps.items() if v}
 
 
 # ------------------------------------------------------------------------------------------------------------ read

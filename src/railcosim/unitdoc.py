@@ -57,6 +57,9 @@ def unit_markdown(name: str) -> str:
         lines += [f"### {title}", "", "| name | vr | type | unit | start | description |", "|---|---|---|---|---|---|"]
         for v in vs:
             start = v.start if v.start is not None else ""
+            if v.min is not None or v.max is not None:  # the physical range a scenario is held to
+                start = f"{start} (range {v.min if v.min is not None else '-inf':g} .. " \
+                        f"{v.max if v.max is not None else 'inf':g})"
             lines.append(f"| `{v.name}` | {v.value_reference} | {v.type} | {v.unit or ''} | {start} | "
                          f"{v.description.replace('|', '/')} |")
         lines.append("")
