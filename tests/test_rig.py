@@ -109,14 +109,16 @@ def test_one_configuration_from_the_command_line(tmp_path, air_spring_fmu):
     assert summary["amplitude_mm"] == 2.0
 
 
-def test_a_failed_rerun_leaves_no_summary_behind(tmp_path, air_spring_fmu):
+def test_a_failed_rerun_leaves_the_previous_complete_result(tmp_path, air_spring_fmu):
     out = tmp_path / "rig"
     args = ["rig", str(scenarios_dir() / "airspring-normal.toml"), "--out", str(out), "--fmu", str(air_spring_fmu),
             "--quiet", "--set", "rig.frequencies_hz=[2.0]"]
     assert main(args) == 0 and (out / "summary.json").is_file()
-    # the same folder, a unit that fails: the old summary must not vouch for the new files
-    assert main(args + ["--set", "air_spring.bagVolume=-1.0"]) == 2
-    assert not (out / "summary.json").exists()
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # the same folder, a unit that fails: nothing of the failed run mixes with the previous result
+    assert main(args + ["--set", "air_spring.airDensity=-1.0"]) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert not out.with_name("rig.partial").exists()
 
 
 @pytest.mark.parametrize("key, value, message", [

@@ -257,22 +257,20 @@ def compare_reference(curves: list[RigCurve], reference: list[dict]) -> list[dic
 
 def run_rig_scenario(scenario, out_dir: str | Path, fmu: str | Path | None = None, show_progress: bool = True) -> dict:
     """Run every configuration and direction of a rig scenario; write ``rig.csv``, one PNG per direction and
-    ``summary.json`` (last, so that its presence means the run is complete). Returns the summary."""
-    import csv
-    import io
+    ``summary.json``, all of it in place of the folder's previous result when complete. Returns the summary."""
+    import sys
     import time
 
     from tqdm import tqdm
 
     from .build import ensure_unit
-    from .plots import plot_loops, plot_rig
-    from .results import write_json, write_text
+    from .results import ResultFolder, recover, write_json, write_text
 
     started = time.perf_counter()
-    out_dir = Path(out_dir)
+    final = Path(out_dir)
     job = rig_job(scenario)
-    # a summary left from an earlier run must not vouch for files this run is about to replace
-    (out_dir / "summary.json").unlink(missing_ok=True)
+    for note in recover(final):  # a rig run into this folder killed before: say what was found
+        print(f"railcosim: {note}", file=sys.stderr)
     fmu = Path(fmu) if fmu else ensure_unit("AirSpring")
     total = sum(len(s.frequencies) for s in job.settings) * len(job.configurations)
     curves: list[RigCurve] = []
@@ -280,6 +278,18 @@ def run_rig_scenario(scenario, out_dir: str | Path, fmu: str | Path | None = Non
         for settings in job.settings:
             for label, params in job.configurations:
                 curves.append(frequency_response(fmu, params, settings, label=label, progress=bar.update))
+    with ResultFolder(final, quiet=True) as out_dir:  # replaces the folder's previous result when complete
+        return _write_rig(scenario, job, fmu, curves, out_dir, started)
+
+
+def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, started: float) -> dict:
+    import csv
+    import io
+    import time
+
+    from .plots import plot_loops, plot_rig
+    from .results import write_json, write_text
+
     table = io.StringIO()
     writer = csv.writer(table, lineterminator="\n")
     writer.writerow(["configuration", "direction", "amplitude_mm", "frequency_hz", "stiffness_n_per_mm",

@@ -12,6 +12,7 @@ import csv
 import html
 import io
 import math
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +21,7 @@ import numpy as np
 
 from .comfort import acceleration_psd, comfort_scale, sperling_along_route
 from .master import Master, SimulationError
-from .results import write_json, write_text
+from .results import ResultFolder, recover, write_json, write_text
 from .scenario import Scenario
 from .vehicle import SENSORS, vehicle_system
 
@@ -95,8 +96,6 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     name (e.g. a rebuilt ``AirSpring``). Without *artifacts* only ``summary.json`` is written (no time series,
     plots or report: what a GA evaluation needs)."""
     started = time.perf_counter()
-    out_dir = Path(out_dir)
-    (out_dir / "summary.json").unlink(missing_ok=True)
     s = settings_of(scenario)
     speed = s.speed_kmh / 3.6
     length = speed * s.duration_s + 40.0  # the train's length behind the first wheelset, and a margin
@@ -115,7 +114,8 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
 
     started = time.perf_counter() if started is None else started
     out_dir = Path(out_dir)
-    (out_dir / "summary.json").unlink(missing_ok=True)
+    for note in recover(out_dir):  # a run into out_dir killed before: say what was found
+        print(f"railcosim: {note}", file=sys.stderr)
     engine = None
     if monolithic_substeps:
         from .monolithic import Monolithic
@@ -135,11 +135,22 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
             failure, result = e, e.result
     loop_s, unit_s, stepping_s = result.wall_s, result.unit_s, result.loop_s
     series = {"time_s": result.time, **result.values}
-    if artifacts or failure is not None:
-        write_text(out_dir / "timeseries.csv", _csv(series))
-    if failure is not None:
-        write_json(out_dir / "failure.json", {"error": str(failure), "simulated_s": float(result.time[-1])})
-        raise failure
+    # everything goes to out_dir.partial and replaces out_dir when complete (results.ResultFolder)
+    results = ResultFolder(out_dir, quiet=True)
+    with results as folder:
+        if artifacts or failure is not None:
+            write_text(folder / "timeseries.csv", _csv(series))
+        if failure is not None:  # a complete report of the failed run: where it stopped, and why
+            write_json(folder / "failure.json", {"error": str(failure), "simulated_s": float(result.time[-1])})
+            results.commit()
+            raise failure
+        return _finish(about, s, result, vehicle, folder, artifacts, monolithic_substeps, started,
+                       (loop_s, unit_s, stepping_s))
+
+
+def _finish(about, s, result, vehicle, out_dir: Path, artifacts: bool, monolithic_substeps, started: float,
+            times: tuple) -> dict:
+    loop_s, unit_s, stepping_s = times
     summary = _evaluate(about, s, result, vehicle, out_dir, artifacts)
     summary["engine"] = f"monolithic, RK4 at {s.macro_step_s / monolithic_substeps:g} s" if monolithic_substeps \
         else "co-simulation"

@@ -336,10 +336,11 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True) -
     """Run an SSP package and write its results. Our car (the track and the sensors' instances present) gets the
     full ride-comfort evaluation of ``simulate.run_scenario``; any other system its connected outputs as a time
     series (``timeseries.csv``) and ``summary.json`` with their final values."""
+    import sys
     import time
 
     from .master import Master
-    from .results import write_json, write_text
+    from .results import ResultFolder, recover, write_json, write_text
     from .simulate import _csv, run_vehicle
     from .vehicle import SENSORS, Vehicle, car_record
 
@@ -356,16 +357,18 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True) -
                               track_source=car.track_source, track=car.track, placement=car.placement)
             about = {"scenario": str(path), "title": title, "air_spring": car.air_spring}
             return run_vehicle(vehicle, s, about, out_dir, show_progress, started=started)
-        (out_dir / "summary.json").unlink(missing_ok=True)
+        for note in recover(out_dir):
+            print(f"railcosim: {note}", file=sys.stderr)
         outputs = sorted({c.source for c in car.system.connections if c.source.split(".")[0] in names})
         master = Master(car.system, s.macro_step_s, order=s.order, extrapolation=s.extrapolation, record=outputs,
                         output_interval=s.output_interval_s)
         result = master.run(s.duration_s)
-        write_text(out_dir / "timeseries.csv", _csv({"time_s": result.time, **result.values}))
         summary = {"ssp": str(path), "title": title, "simulated_s": float(result.time[-1]),
                    "macro_step_s": s.macro_step_s, "final": {k: float(v[-1]) for k, v in result.values.items()},
                    "wall_s": time.perf_counter() - started, "files": ["timeseries.csv"]}
-        write_json(out_dir / "summary.json", summary)
+        with ResultFolder(out_dir, quiet=True) as folder:  # in place of the folder's previous result when complete
+            write_text(folder / "timeseries.csv", _csv({"time_s": result.time, **result.values}))
+            write_json(folder / "summary.json", summary)
         return summary
     finally:
         car.close()

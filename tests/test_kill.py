@@ -1,0 +1,76 @@
+"""Nothing lost: runs of `railcosim simulate` killed (SIGKILL) at random points leave in their folder either the
+previous complete result or a complete new one, never a mixture; the next run says what it found."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from railcosim.paths import scenarios_dir
+
+SHORT = ["--set", "simulation.duration_s=7.0", "--set", "simulation.settle_s=2.0"]
+
+
+def command(out: Path, volume_l: float) -> list[str]:
+    return [sys.executable, "-m", "railcosim.cli", "simulate", str(scenarios_dir() / "straight-80kmh.toml"),
+            "--out", str(out), "--quiet", *SHORT, "--reservoir-volume", str(volume_l)]
+
+
+def assert_complete(out: Path) -> dict:
+    """The folder holds one run's complete result: exactly its files, and the time series is the summary's."""
+    summary = json.loads((out / "summary.json").read_text())
+    assert sorted(p.name for p in out.iterdir()) == sorted(["summary.json", *summary["files"]])
+    with open(out / "timeseries.csv") as f:
+        rows = list(csv.reader(f))
+    k = rows[0].index("carbody.sensor[1].a[3]")
+    t = np.array([float(r[0]) for r in rows[1:]])
+    a = np.array([float(r[k]) for r in rows[1:]])[t >= 2.0]
+    assert np.sqrt(np.mean(a ** 2)) == pytest.approx(summary["comfort"]["carbody_front_z"]["rms_m_s2"], rel=1e-6)
+    return summary
+
+
+def test_runs_killed_at_random_points_leave_a_complete_result(tmp_path):
+    out = tmp_path / "run"
+    started = time.perf_counter()
+    subprocess.run(command(out, 40.0), check=True, capture_output=True)
+    full = time.perf_counter() - started
+    assert_complete(out)
+    rng = random.Random(7)
+    for volume in (60.0, 80.0, 100.0, 120.0, 140.0):
+        proc = subprocess.Popen(command(out, volume), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(rng.uniform(0.3, 1.1) * full)
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        summary = assert_complete(out)  # the previous result, or this run's if it finished
+        assert summary["air_spring"]["reservoirVolume"] in {v * 1e-3 for v in (40.0, 60.0, 80.0, 100.0, 120.0, 140.0)}
+    subprocess.run(command(out, 40.0), check=True, capture_output=True)
+    assert_complete(out)
+    assert not out.with_name("run.partial").exists() and not out.with_name("run.previous").exists()
+
+
+def test_the_next_run_says_what_an_interrupted_run_left(tmp_path):
+    out = tmp_path / "run"
+    subprocess.run(command(out, 40.0), check=True, capture_output=True)
+    # what a run killed while writing leaves: its partial folder beside the complete previous result
+    partial = out.with_name("run.partial")
+    partial.mkdir()
+    (partial / "timeseries.csv").write_text("time_s\n0.0\n")
+    done = subprocess.run(command(out, 60.0), check=True, capture_output=True, text=True)
+    assert "was interrupted before it finished" in done.stderr and "previous complete result is kept" in done.stderr
+    assert not partial.exists() and assert_complete(out)["air_spring"]["reservoirVolume"] == pytest.approx(0.06)
+    # killed between the two renames of a commit: the previous complete result comes back
+    os.replace(out, out.with_name("run.previous"))
+    done = subprocess.run(command(out, 80.0), check=True, capture_output=True, text=True)
+    assert "the previous complete result was restored" in done.stderr
+    assert_complete(out)
