@@ -20,12 +20,13 @@ typedef struct {
     double z_touch, delta, radius, kappa_w, kappa_r, kappa_roll, lever_y, lever_z;
 } WheelGeometry;
 
-/* bilinear lookup in the table of one side, the lateral offset and the roll clamped to the table */
+/* bilinear lookup in the table of one side, the lateral offset and the roll clamped to the table (a NaN to its
+ * first row: a diverging step is caught when it ends, and must not index outside the table before that) */
 static void geometry(int side, double y, double phi, WheelGeometry *g) {
     double fy = (y - CT_Y0) / CT_DY, fp = (phi - CT_PHI0) / CT_DPHI;
-    if (fy < 0) fy = 0;
+    if (!(fy >= 0)) fy = 0;
     if (fy > CT_NY - 1.000001) fy = CT_NY - 1.000001;
-    if (fp < 0) fp = 0;
+    if (!(fp >= 0)) fp = 0;
     if (fp > CT_NPHI - 1.000001) fp = CT_NPHI - 1.000001;
     int i = (int)fy, j = (int)fp;
     double u = fy - i, w = fp - j;

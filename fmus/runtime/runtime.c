@@ -121,6 +121,9 @@ static int allowed(Instance *inst, const char *function, int phases) {
     return 0;
 }
 
+/* The most integrator steps one fmi2DoStep takes (e.g. a 100 s communication step at 0.1 ms). */
+#define MAX_INTEGRATOR_STEPS 1e6
+
 /* Fail the current call (after logging why): move to the error phase and return fmi2Error. */
 static fmi2Status fail(Instance *inst) {
     inst->s.phase = PHASE_ERROR;
@@ -221,6 +224,8 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         }
         inst->logCategories = loggingOn ? (inst->logCategories | bit) : (inst->logCategories & ~bit);
     }
+    /* every fmi2Error comes with its reason: errors are not debug logging and cannot be switched off */
+    inst->logCategories |= LOG_ERROR;
     return status;
 }
 
@@ -649,7 +654,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     double maxStep = inst->s.r[R_integrator_stepSize];
     if (!(maxStep > 0) || !isfinite(maxStep)) maxStep = communicationStepSize;
     double nSteps = ceil(communicationStepSize / maxStep - 1e-9);
-    if (nSteps > 1e9) {
+    if (nSteps > MAX_INTEGRATOR_STEPS) { /* minutes of work in one call: a mistake in the step sizes, not a request */
         unit_error(inst, "fmi2DoStep: a step of %g s needs %g integrator steps of %g s; use a shorter "
                          "communication step or a longer integrator.stepSize.", communicationStepSize, nSteps,
                    maxStep);
