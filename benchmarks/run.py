@@ -8,7 +8,14 @@ Each figure is the median of N runs (default 3), all measured side by side in th
   calls alone (a raw ctypes loop of the same calls, no exchange), and the cost of one call through fmpy's
   FMU2Slave and through fmpy.simulate_fmu for comparison;
 - the units stepped alone, each, per macro step (their sum is the floor a co-simulation of these units has);
-- peak memory (resident set size) of a flagship run.
+- peak memory (resident set size) of a flagship run;
+- how the cost grows with the simulated duration (the flagship at 10, 20, 40 s) and with the number of units (N air
+  springs under the master, N = 1 ... 32);
+- the wheel-rail contact three ways, calls per second and error against the search: the contact search, the
+  table the unit uses, the paper's neural net (railcosim.contact.report);
+- the rig sweep of the reservoir volume (the paper's Fig. 21, 7 volumes x 24 frequencies);
+- GA evaluations per second with 1 and 2 local workers (six flagship evaluations each, no cache).
+``--quick`` leaves out the contact report and the GA evaluations (the slow parts).
 """
 
 from __future__ import annotations
@@ -110,6 +117,65 @@ def call_costs(n: int = 20000) -> dict[str, float]:
     return {"raw ctypes fmi2GetReal": raw_s, "fmpy FMU2Slave.getReal": fmpy_s, "fmpy.simulate_fmu, per step": sim_s}
 
 
+def duration_scaling(durations=(10.0, 20.0, 40.0)) -> dict[float, float]:
+    """Stepping seconds of the flagship against its simulated duration."""
+    return {d: flagship_loop(True, duration=d)[3] for d in durations}
+
+
+def unit_count_scaling(counts=(1, 2, 4, 8, 16, 32), duration: float = 2.0) -> dict[int, float]:
+    """Seconds per macro step (1 ms) of N unconnected air springs under the master (C kernel)."""
+    from railcosim.build import ensure_unit
+    from railcosim.master import Component, Master, System
+
+    fmu = ensure_unit("AirSpring")
+    out = {}
+    for n in counts:
+        system = System(components=[Component(f"a{k}", fmu, {}) for k in range(n)], connections=[])
+        result = Master(system, 1e-3, record=[]).run(duration)
+        out[n] = result.loop_s / (duration / 1e-3)
+    return out
+
+
+def contact_three_ways() -> dict:
+    """Calls per second and errors of the contact search, the table and the neural net (about 2 minutes)."""
+    from railcosim.contact import report
+
+    r = report()
+    rates = r["rates_per_second"]
+    table_err = r["table"]["contact"]["left"]["s_w"]["rms"]
+    net_err = r["nets"]["phases"]["errors"]["contact"]["s_w"]["rms"]
+    return {"search": (rates["search_per_call"], rates["search_vectorised"], 0.0),
+            "table": (rates["table_per_call"], rates["table_vectorised"], table_err),
+            "net": (rates["net_per_call"], rates["net_vectorised"], net_err)}
+
+
+def rig_sweep_seconds() -> float:
+    from railcosim.paths import scenarios_dir
+    from railcosim.rig import run_rig_scenario
+    from railcosim.scenario import load_scenario
+
+    with tempfile.TemporaryDirectory() as out:
+        return run_rig_scenario(load_scenario(scenarios_dir() / "airspring-reservoir-volume.toml"), out,
+                                show_progress=False)["wall_s"]
+
+
+def ga_evaluations_per_second(workers: int, n: int = 6) -> float:
+    """Flagship GA evaluations per second on *workers* local processes (distinct sets, no cache)."""
+    from railcosim.evaluation import Evaluator
+    from railcosim.genome import encode
+
+    genomes = [encode(20 + 12 * k, 40 + 150 * k, 10 + 35 * k) for k in range(n)]
+    with Evaluator(ROOT / "scenarios" / "straight-80kmh.toml", [], cache=None, workers=workers) as evaluate:
+        evaluate([encode(40, 220, 40)] * workers if workers > 1 else [encode(40, 220, 40)])  # start the workers
+        t0 = time.perf_counter()
+        results = evaluate(genomes)
+        seconds = time.perf_counter() - t0
+    failed = [g for g, r in results.items() if "error" in r]
+    if failed:
+        raise RuntimeError(f"GA evaluations failed: {failed}")
+    return n / seconds
+
+
 def peak_memory_mb() -> float:
     code = ("import resource, tempfile; from railcosim.scenario import load_scenario; "
             "from railcosim.simulate import run_scenario; "
@@ -123,6 +189,7 @@ def main() -> int:
     p = argparse.ArgumentParser(prog="benchmarks/run.py", description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--out", type=Path, help="also write the table as Markdown here")
+    p.add_argument("--quick", action="store_true", help="without the contact report and the GA evaluations")
     args = p.parse_args()
 
     kernel = [flagship_loop(True) for _ in range(args.repeat)]
@@ -141,6 +208,25 @@ def main() -> int:
     costs = {k: statistics.median(c[k] for c in [call_costs() for _ in range(args.repeat)])
              for k in call_costs(2000)}
     memory = peak_memory_mb()
+    by_duration = [duration_scaling() for _ in range(args.repeat)]
+    by_duration = {d: statistics.median(r[d] for r in by_duration) for d in by_duration[0]}
+    by_units = [unit_count_scaling() for _ in range(args.repeat)]
+    by_units = {n: statistics.median(r[n] for r in by_units) for n in by_units[0]}
+    rig_s = median_of(rig_sweep_seconds, args.repeat)
+    rows_more = [
+        *((f"flagship stepping loop, {d:g} s simulated", f"{s:.2f} s ({s / d * 1e3:.1f} ms per simulated s)")
+          for d, s in by_duration.items()),
+        *((f"{n} air spring{'s' if n > 1 else ''} under the master, per macro step",
+           f"{s * 1e6:.1f} us ({s / n * 1e6:.2f} us per unit)") for n, s in by_units.items()),
+        ("rig sweep of the reservoir volume (Fig. 21: 7 volumes x 24 frequencies)", f"{rig_s:.1f} s"),
+    ]
+    if not args.quick:
+        contact = contact_three_ways()  # seeded and slow: once
+        rows_more += [(f"contact {k}: calls per second, one pose / vectorised; rms s_w error against the search",
+                       f"{a:,.0f} / {b:,.0f}; {e * 1e3:.3f} mm") for k, (a, b, e) in contact.items()]
+        ga = {w: median_of(lambda: ga_evaluations_per_second(w), 1) for w in (1, 2)}
+        rows_more += [(f"GA evaluations per second, {w} worker{'s' if w > 1 else ''} (flagship, 35 s each)",
+                       f"{v:.2f} /s ({1 / v:.2f} s each)") for w, v in ga.items()]
     rows = [
         ("flagship real-time factor, stepping loop, C kernel (goal: at least 10)", f"{sim / kernel_step:.1f} x"),
         ("flagship real-time factor, with the master's set-up (units, initialisation, track)", f"{sim / k_s:.1f} x"),
@@ -160,6 +246,7 @@ def main() -> int:
         *((f"{name} fmi2DoStep of 1 ms ({count} in the car)", f"{raw[name] * 1e6:.1f} us")
           for name, count, _ in UNITS),
         ("peak memory of a flagship run (35 s)", f"{memory:.0f} MB"),
+        *rows_more,
     ]
     machine = f"{platform.processor() or platform.machine()}, {platform.system()} {platform.release()}, " \
               f"Python {platform.python_version()}, median of {args.repeat}"
