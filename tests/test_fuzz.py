@@ -14,9 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from railcosim import build
-from test_sanitizers import (SANITIZER_ENV, SANITIZER_REPORTS, UNITS, _cc, _run, _skip_if_sanitizers_unsupported,
-                             _sources, _tail)
+from test_sanitizers import SANITIZER_REPORTS, UNITS, _run, _tail, sanitized_driver
 
 FUZZER = Path(__file__).parent / "c" / "fuzz_unit.c"
 PROGRAMS = int(os.environ.get("RAILCOSIM_FUZZ_PROGRAMS", "1500"))
@@ -25,19 +23,7 @@ LENGTH = 2000  # bytes of a program: some hundred calls
 
 @pytest.mark.parametrize("unit", UNITS)
 def test_random_call_sequences_under_sanitizers(unit: str, tmp_path: Path) -> None:
-    cc = _cc()
-    src = tmp_path / "sources"
-    _sources(unit, src)
-    exe = tmp_path / "fuzz_unit"
-    flags = [f for f in build.compile_flags(sanitize=True) if f != "-fPIC"]
-    cmd = [cc, *flags, f"-I{src}", f"-I{build.fmi_include_dir()}", str(FUZZER),
-           *[str(p) for p in sorted(src.glob("*.c"))], "-o", str(exe), "-lm"]
-    proc = _run(cmd, tmp_path)
-    if proc.returncode != 0:
-        _skip_if_sanitizers_unsupported(cc, flags, tmp_path, proc.stderr)
-        pytest.fail(f"compiling the fuzzer for {unit} failed:\n{' '.join(cmd)}\n{proc.stderr}")
-    env = {**os.environ, **SANITIZER_ENV}
-    env.pop("LD_PRELOAD", None)
+    exe, env = sanitized_driver(unit, tmp_path, FUZZER)
     seed = 1 + UNITS.index(unit)
     run = _run([str(exe), str(seed), str(PROGRAMS), str(LENGTH)], tmp_path, env=env,
                timeout=max(120.0, PROGRAMS / 50))

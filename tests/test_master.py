@@ -3,18 +3,15 @@ coupled force-displacement, against the analytic solution of the coupled system.
 
 from __future__ import annotations
 
-import subprocess
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from railcosim.build import fmi_include_dir
+from foreign import foreign_fmu as build_foreign
 from railcosim.master import Component, Connection, Master, SimulationError, System
 
-HERE = Path(__file__).parent
 VARS = [("x", 0, "output", "m"), ("v", 1, "output", "m/s"), ("m", 2, "parameter", "kg"), ("k", 3, "parameter", "N/m"),
         ("c", 4, "parameter", "N.s/m"), ("x0", 5, "parameter", "m")]
 MASS = VARS + [("F_in", 6, "input", "N")]
@@ -24,29 +21,7 @@ START = {"m": 1.0, "k": 1.0, "c": 0.0, "x0": 0.0, "kc": 0.0, "cc": 0.0}
 
 
 def foreign_fmu(tmp: Path, name: str, variables, defines: list[str]) -> Path:
-    lib = tmp / f"{name}.so"
-    subprocess.run(["cc", "-shared", "-fPIC", "-O2", f"-I{fmi_include_dir()}", *defines,
-                    str(HERE / "c" / "foreign_oscillator.c"), "-o", str(lib)], check=True)
-    rows = []
-    for n, vr, caus, unit in variables:
-        start = f' start="{START.get(n, 0.0)}"' if caus in ("parameter", "input") else ""
-        var = ' variability="fixed"' if caus == "parameter" else ""
-        initial = ' initial="calculated"' if caus == "output" else ""
-        rows.append(f'<ScalarVariable name="{n}" valueReference="{vr}" causality="{caus}"{var}{initial}>'
-                    f'<Real unit="{unit}"{start}/></ScalarVariable>')
-    outputs = [k + 1 for k, v in enumerate(variables) if v[2] == "output"]
-    xml = f"""<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{{{name}}}" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"/>
-  <UnitDefinitions>{''.join(f'<Unit name="{u}"/>' for u in sorted({v[3] for v in variables}))}</UnitDefinitions>
-  <ModelVariables>{''.join(rows)}</ModelVariables>
-  <ModelStructure><Outputs>{''.join(f'<Unknown index="{i}"/>' for i in outputs)}</Outputs></ModelStructure>
-</fmiModelDescription>"""
-    fmu = tmp / f"{name}.fmu"
-    with zipfile.ZipFile(fmu, "w") as zf:
-        zf.writestr("modelDescription.xml", xml)
-        zf.write(lib, f"binaries/linux64/{name}.so")
-    return fmu
+    return build_foreign(tmp, name, "foreign_oscillator.c", variables, START, defines)
 
 
 @pytest.fixture(scope="module")

@@ -67,8 +67,9 @@ def _sources(unit: str, dest: Path) -> list[Path]:
     return c_files
 
 
-def _driver_command(cc: str, flags: list[str], src: Path, exe: Path) -> list[str]:
-    return [cc, *[f for f in flags if f != "-fPIC"], f"-I{src}", f"-I{build.fmi_include_dir()}", str(DRIVER),
+def _driver_command(cc: str, flags: list[str], src: Path, exe: Path, driver: Path = DRIVER) -> list[str]:
+    """One executable of *driver* and a unit's flat sources."""
+    return [cc, *[f for f in flags if f != "-fPIC"], f"-I{src}", f"-I{build.fmi_include_dir()}", str(driver),
             *[str(p) for p in sorted(src.glob("*.c"))], "-o", str(exe), "-lm"]
 
 
@@ -76,21 +77,27 @@ def test_there_are_units() -> None:
     assert UNITS, "railcosim.build.unit_names() found no unit: the tests below would all be skipped"
 
 
-@pytest.mark.parametrize("unit", UNITS)
-def test_drive_unit_under_sanitizers(unit: str, tmp_path: Path) -> None:
+def sanitized_driver(unit: str, tmp_path: Path, driver: Path = DRIVER) -> tuple[Path, dict[str, str]]:
+    """*driver* and the unit's sources as one executable under the sanitizers, and the environment to run it in
+    (skips where the compiler has no sanitizers; fails with the compiler's message otherwise)."""
     cc = _cc()
     src = tmp_path / "sources"
     _sources(unit, src)
-    exe = tmp_path / "drive_unit"
+    exe = tmp_path / driver.stem
     flags = build.compile_flags(sanitize=True)
-    cmd = _driver_command(cc, flags, src, exe)
+    cmd = _driver_command(cc, flags, src, exe, driver)
     proc = _run(cmd, tmp_path)
     if proc.returncode != 0:
         _skip_if_sanitizers_unsupported(cc, [f for f in flags if f != "-fPIC"], tmp_path, proc.stderr)
-        pytest.fail(f"compiling the driver for {unit} failed:\n{' '.join(cmd)}\n{proc.stderr}")
-
+        pytest.fail(f"compiling {driver.name} for {unit} failed:\n{' '.join(cmd)}\n{proc.stderr}")
     env = {**os.environ, **SANITIZER_ENV}
     env.pop("LD_PRELOAD", None)
+    return exe, env
+
+
+@pytest.mark.parametrize("unit", UNITS)
+def test_drive_unit_under_sanitizers(unit: str, tmp_path: Path) -> None:
+    exe, env = sanitized_driver(unit, tmp_path)
     run = _run([str(exe)], tmp_path, env=env, timeout=60)
     report = f"exit code {run.returncode}\n--- stdout (tail)\n{_tail(run.stdout)}\n--- stderr\n{_tail(run.stderr, 120)}"
     found = [marker for marker in SANITIZER_REPORTS if marker in run.stderr]

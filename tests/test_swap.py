@@ -3,13 +3,11 @@
 
 from __future__ import annotations
 
-import subprocess
-import zipfile
 from pathlib import Path
 
 import pytest
 
-from railcosim.build import fmi_include_dir
+from foreign import foreign_fmu
 from railcosim.interface import InterfaceError
 from railcosim.paths import scenarios_dir
 from railcosim.scenario import ScenarioError, load_scenario
@@ -27,32 +25,7 @@ SHORT = ["simulation.duration_s=7.0", "simulation.settle_s=2.0"]
 
 
 def linear_air_spring(tmp: Path, ports=PORTS, name: str = "LinearAirSpring") -> Path:
-    lib = tmp / f"{name}.so"
-    subprocess.run(["cc", "-shared", "-fPIC", "-O2", f"-I{fmi_include_dir()}", str(HERE / "c" / "linear_air_spring.c"),
-                    "-o", str(lib)], check=True)
-    rows = []
-    for n, vr, causality, unit in ports:
-        attrs = {"input": ' variability="continuous"', "output": ' variability="continuous" initial="calculated"',
-                 "parameter": ' variability="fixed"'}[causality]
-        start = ' start="0.0"' if causality == "input" else (
-            f' start="{PARAMETERS[n]!r}"' if causality == "parameter" else "")
-        unit_attr = f' unit="{unit}"' if unit else ""
-        rows.append(f'<ScalarVariable name="{n}" valueReference="{vr}" causality="{causality}"{attrs}>'
-                    f'<Real{unit_attr}{start}/></ScalarVariable>')
-    outputs = [k + 1 for k, p in enumerate(ports) if p[2] == "output"]
-    units = sorted({p[3] for p in ports if p[3]})
-    xml = f"""<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{{{name}}}" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"/>
-  <UnitDefinitions>{''.join(f'<Unit name="{u}"/>' for u in units)}</UnitDefinitions>
-  <ModelVariables>{''.join(rows)}</ModelVariables>
-  <ModelStructure><Outputs>{''.join(f'<Unknown index="{i}"/>' for i in outputs)}</Outputs></ModelStructure>
-</fmiModelDescription>"""
-    fmu = tmp / f"{name}.fmu"
-    with zipfile.ZipFile(fmu, "w") as zf:
-        zf.writestr("modelDescription.xml", xml)
-        zf.write(lib, f"binaries/linux64/{name}.so")
-    return fmu
+    return foreign_fmu(tmp, name, "linear_air_spring.c", ports, PARAMETERS)
 
 
 def swapping_scenario(tmp: Path, fmu: Path, parameters=PARAMETERS, unit: str = "AirSpring") -> Path:
