@@ -60,7 +60,7 @@ def table10(out: Path) -> None:
 # (scenario table, the unit's name in the text, steps tried in s); the finest is the reference
 INTEGRATOR_STEPS = [("track_contact", "TrackContact", (0.1e-3, 0.2e-3, 0.25e-3, 0.5e-3, 1e-3)),
                     ("bogie", "Bogie", (0.25e-3, 0.5e-3, 1e-3)),
-                    ("air_spring", "AirSpring", (0.05e-3, 0.1e-3))]
+                    ("air_spring", "AirSpring", (0.05e-3, 0.1e-3, 0.5e-3, 1e-3))]
 
 
 def integrator_steps(out: Path) -> None:

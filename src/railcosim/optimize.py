@@ -132,6 +132,20 @@ def _load(out: Path, config: GAConfig) -> _State:
     return _State(**data["state"])
 
 
+def _say_what_is_replaced(out: Path) -> None:
+    """A fresh run over the checkpoint of an interrupted one: say so (it is replaced; --resume would continue)."""
+    import sys
+
+    try:
+        done = json.loads((out / "checkpoint.json").read_text())["state"]["generation"]
+        planned = json.loads((out / "checkpoint.json").read_text())["config"]["generations"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return
+    if done < planned:
+        print(f"railcosim: {out} holds the checkpoint of an interrupted run ({done} of {planned} generations); "
+              "this run starts anew and replaces it (--resume would have continued it)", file=sys.stderr)
+
+
 def run_ga(config: GAConfig, out_dir: str | Path, evaluate_all: Callable[[list[str]], dict[str, dict]],
            resume: bool = False, progress: Callable[[int, dict], None] | None = None) -> dict:
     """Run the GA; *evaluate_all* maps the genomes that need a simulation to results ({"wz": ...} or
@@ -143,6 +157,7 @@ def run_ga(config: GAConfig, out_dir: str | Path, evaluate_all: Callable[[list[s
     if resume and (out / "checkpoint.json").exists():
         state = _load(out, config)
     else:
+        _say_what_is_replaced(out)
         rng = np.random.default_rng(config.seed)
         state = _State(generation=0, population=initial_population(config, rng), rng=rng.bit_generator.state)
     rng = np.random.default_rng()
