@@ -10,12 +10,7 @@ static const double PI = 3.14159265358979323846;
  *   D_y = 2 (6 k^2 E W R/(pi E'))^(1/3),  D_x = 2 (6 E W R/(pi k E'))^(1/3),
  *   delta = F ((9/(2 E R)) (W/(pi k E'))^2)^(1/3),  1/R = 1/R_x + 1/R_y.
  * For alpha < 1 the roles of x and y swap. */
-typedef struct {
-    double k, E, F, R;
-    int swapped; /* the ellipse's long axis is along x */
-} HertzShape;
-
-static int hertz_shape(double A, double B, HertzShape *s) {
+int hertz_shape(double A, double B, HertzShape *s) {
     if (!(A > 0) || !(B > 0) || !isfinite(A) || !isfinite(B)) return 0;
     double Rx = 1.0 / (2.0 * A), Ry = 1.0 / (2.0 * B);
     double alpha = Ry / Rx;
@@ -29,28 +24,32 @@ static int hertz_shape(double A, double B, HertzShape *s) {
     return 1;
 }
 
-static double stiffness(const HertzShape *s, double E_combined) {
+double hertz_stiffness(const HertzShape *s, double E_combined) {
     /* invert delta(W): W = pi k E' sqrt((2 E R/9) (delta/F)^3), so W = C delta^1.5 */
     return PI * s->k * E_combined * sqrt(2.0 * s->E * s->R / 9.0) / (s->F * sqrt(s->F));
+}
+
+void hertz_axes(const HertzShape *s, double E_combined, double N, HertzContact *out) {
+    double W = N > 0 ? N : 0.0;
+    double Dshort = 2.0 * cbrt(6.0 * s->E * W * s->R / (PI * s->k * E_combined));
+    double Dlong = s->k * Dshort; /* D_y / D_x = k */
+    /* long axis across the direction of the larger radius: along y unless swapped */
+    out->a = 0.5 * (s->swapped ? Dlong : Dshort);
+    out->b = 0.5 * (s->swapped ? Dshort : Dlong);
+    out->stiffness = hertz_stiffness(s, E_combined);
 }
 
 int hertz_contact(double A, double B, double E_combined, double N, HertzContact *out) {
     HertzShape s;
     if (!hertz_shape(A, B, &s) || !(E_combined > 0)) return 0;
-    double W = N > 0 ? N : 0.0;
-    double Dshort = 2.0 * cbrt(6.0 * s.E * W * s.R / (PI * s.k * E_combined));
-    double Dlong = s.k * Dshort; /* D_y / D_x = k */
-    /* long axis across the direction of the larger radius: along y unless swapped */
-    out->a = 0.5 * (s.swapped ? Dlong : Dshort);
-    out->b = 0.5 * (s.swapped ? Dshort : Dlong);
-    out->stiffness = stiffness(&s, E_combined);
+    hertz_axes(&s, E_combined, N, out);
     return 1;
 }
 
 double hertz_force(double A, double B, double E_combined, double delta) {
     HertzShape s;
     if (!(delta > 0) || !hertz_shape(A, B, &s) || !(E_combined > 0)) return 0.0;
-    return stiffness(&s, E_combined) * delta * sqrt(delta);
+    return hertz_stiffness(&s, E_combined) * delta * sqrt(delta);
 }
 
 /* Kalker's table (Kalker 1967; as reproduced in Kalker 1990 and Garg & Dukkipati 1984) at nu = 0, 0.25, 0.5 for

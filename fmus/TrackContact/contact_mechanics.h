@@ -17,6 +17,17 @@ int hertz_contact(double A, double B, double E_combined, double N, HertzContact 
 /* Normal force (N) for a normal approach delta (m) with the same geometry; 0 for delta <= 0. */
 double hertz_force(double A, double B, double E_combined, double delta);
 
+/* The same in two parts, for a caller that needs the force of an approach and then the ellipse of the force it
+ * settles on (the geometry's ellipticity and integrals computed once): hertz_shape() returns 0 where
+ * hertz_contact() would; hertz_stiffness() is C of N = C delta^1.5; hertz_axes() fills the ellipse for N. */
+typedef struct {
+    double k, E, F, R; /* ellipticity, the two elliptic integrals' approximations, the effective radius (m) */
+    int swapped;       /* the ellipse's long axis is along x */
+} HertzShape;
+int hertz_shape(double A, double B, HertzShape *s);
+double hertz_stiffness(const HertzShape *s, double E_combined);
+void hertz_axes(const HertzShape *s, double E_combined, double N, HertzContact *out);
+
 /* Kalker's linear-theory coefficients c11, c22, c23 for the semi-axis ratio a/b and Poisson's ratio nu (0..0.5),
  * from Kalker's table (a/b = 0.1 ... 10; beyond it the table's end values are held); c23 may be NULL. */
 void kalker_coefficients(double a_over_b, double nu, double *c11, double *c22, double *c23);

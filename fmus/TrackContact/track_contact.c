@@ -141,17 +141,20 @@ void unit_derivatives(Instance *inst) {
         cross3(w, lever, point_v);
         point_v[0] += RV(v_1), point_v[1] += RV(v_2), point_v[2] += RV(v_3);
         const double dv[3] = {point_v[0], point_v[1] - rvy[s], point_v[2] - rvz[s]};
-        const double n[3] = {0.0, -sign * sin(g.delta), cos(g.delta)}; /* from the rail into the wheel */
-        const double t[3] = {0.0, cos(g.delta), sign * sin(g.delta)};  /* lateral, in the contact plane */
-        double approach = (g.z_touch - (RV(staticHeight) + RV(r_3) - rz[s])) * cos(g.delta);
+        const double sd = sin(g.delta), cd = cos(g.delta);
+        const double n[3] = {0.0, -sign * sd, cd}; /* from the rail into the wheel */
+        const double t[3] = {0.0, cd, sign * sd};  /* lateral, in the contact plane */
+        double approach = (g.z_touch - (RV(staticHeight) + RV(r_3) - rz[s])) * cd;
         double approach_rate = -(dv[1] * n[1] + dv[2] * n[2]);
         double N = 0.0, Fx = 0.0, Fy = 0.0;
-        if (approach > 0) {
-            double A = 0.5 * g.kappa_roll, B = 0.5 * fmax(g.kappa_w + g.kappa_r, 1e-3);
-            N = hertz_force(A, B, Ec, approach) + RV(contactDamping) * approach_rate;
+        HertzShape shape;
+        if (approach > 0 && hertz_shape(0.5 * g.kappa_roll, 0.5 * fmax(g.kappa_w + g.kappa_r, 1e-3), &shape) &&
+            Ec > 0) {
+            N = hertz_stiffness(&shape, Ec) * approach * sqrt(approach) + RV(contactDamping) * approach_rate;
             if (N < 0) N = 0;
             HertzContact h;
-            if (N > 0 && hertz_contact(A, B, Ec, N, &h)) {
+            if (N > 0) {
+                hertz_axes(&shape, Ec, N, &h);
                 double c11, c22; /* Polach's force along the creepage needs no spin coefficient c23 */
                 kalker_coefficients(h.a / h.b, RV(poissonRatio), &c11, &c22, NULL);
                 double sx = (dv[0] + V - spin * g.radius) / V;
