@@ -70,14 +70,20 @@ UNITS = [("Carbody", 1, {"front.f[3]": 162561.0, "rear.f[3]": 162561.0}),
 
 
 def raw_unit_steps(n: int = 5000, h: float = 1e-3) -> dict[str, float]:
-    """Seconds per fmi2DoStep of each unit, called through ctypes with nothing else in the loop."""
+    """Seconds per fmi2DoStep of each unit at the flagship's integrator step, called through ctypes with nothing
+    else in the loop."""
     from railcosim.build import ensure_unit
     from railcosim.units import Unit
 
+    from railcosim.scenario import load_scenario
+
+    flagship = load_scenario(ROOT / "scenarios" / "straight-80kmh.toml")
+    tables = {"Carbody": "carbody", "Bogie": "bogie", "AirSpring": "air_spring", "TrackContact": "track_contact"}
     out = {}
     for name, _, inputs in UNITS:
+        step = flagship.get(f"{tables[name]}", {}).get("integrator.stepSize")  # the flagship's step of the unit
         with Unit.open(ensure_unit(name)) as u:
-            u.initialize(inputs=inputs)
+            u.initialize({"integrator.stepSize": step} if step else None, inputs=inputs)
             step, comp = u._dll.fmi2DoStep, u.slave.component
             t0 = time.perf_counter()
             t = 0.0

@@ -111,10 +111,24 @@ def unit_names() -> list[str]:
 
 
 def read_unit(xml: str | Path) -> UnitDescription:
-    """Parse and schema-check a unit's modelDescription XML and check what the C generator relies on."""
+    """Parse and schema-check a unit's modelDescription XML and check what the C generator relies on (once per
+    version of the file in a process: callers copy the tree before they change it)."""
     xml = Path(xml)
     if not xml.is_file() and not xml.suffix:
         xml = model_description_dir() / f"{xml}.xml"
+    try:
+        st = xml.stat()
+    except OSError:
+        return _read_unit(xml)
+    return _read_unit_version(str(xml.resolve()), st.st_size, st.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=64)
+def _read_unit_version(path: str, size: int, mtime_ns: int) -> UnitDescription:
+    return _read_unit(Path(path))
+
+
+def _read_unit(xml: Path) -> UnitDescription:
     try:
         tree = etree.parse(str(xml), _parser())
     except (OSError, etree.XMLSyntaxError) as e:

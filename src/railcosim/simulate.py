@@ -59,15 +59,34 @@ def settings_of(scenario: Scenario) -> SimulationSettings:
 
 
 def track_of(scenario: Scenario, length_m: float):
-    """The track irregularities of the scenario: a measured file, or a synthetic realisation of a named spectrum."""
+    """The track irregularities of the scenario: a measured file, or a synthetic realisation of a named spectrum
+    (once per process for the same track table and length: every GA individual runs the same track)."""
+    import json
+
+    t = dict(scenario.get("track") or {})
+    key = json.dumps(t, sort_keys=True, default=str)
+    if "file" in t:
+        path = (scenario.path.parent / t["file"]).resolve()
+        if not path.is_file():
+            raise scenario.error("track.file", f"file not found: {path}")
+        key += f"|{path}|{path.stat().st_mtime_ns}"
+    if (key, length_m) not in _TRACKS:
+        if len(_TRACKS) >= 4:
+            _TRACKS.clear()
+        _TRACKS[key, length_m] = _track_of(scenario, length_m)
+    return _TRACKS[key, length_m]
+
+
+_TRACKS: dict = {}
+
+
+def _track_of(scenario: Scenario, length_m: float):
     from .track import read_track_csv, synthetic_track
 
     t = dict(scenario.get("track") or {})
     ds = float(t.get("ds_m", 0.05))
     if "file" in t:
         path = (scenario.path.parent / t["file"]).resolve()
-        if not path.is_file():
-            raise scenario.error("track.file", f"file not found: {path}")
         track = read_track_csv(path, ds)
         if track.s[-1] - track.s[0] < length_m:
             raise scenario.error("track.file", f"{path} covers {track.s[-1] - track.s[0]:.0f} m; the run needs "

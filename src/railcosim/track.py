@@ -292,6 +292,7 @@ class TrackIrregularities:
     b_m: float = B_M  # half the contact point spacing, m: cross level angle = cross_level / (2*b_m)
     source: str = ""
     _splines: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _histories: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         self.s = np.asarray(self.s, dtype=float)
@@ -555,6 +556,19 @@ class TrackInput:
 
 def time_history(track: TrackIrregularities, speed_m_s: float, t, delay_s: float = 0.0, *,
                  offset_m: float = 0.0, s_start_m: float | None = None) -> TrackInput:
+    """See :func:`_time_history`; the result is kept on the track for the same speed, place and times (a GA worker
+    runs the same track for every individual)."""
+    t = np.asarray(t, dtype=float)
+    key = (float(speed_m_s), float(delay_s), float(offset_m), s_start_m, t.shape, hash(t.tobytes()))
+    if key not in track._histories:
+        if len(track._histories) >= 16:
+            track._histories.clear()
+        track._histories[key] = _time_history(track, speed_m_s, t, delay_s, offset_m=offset_m, s_start_m=s_start_m)
+    return track._histories[key]
+
+
+def _time_history(track: TrackIrregularities, speed_m_s: float, t, delay_s: float = 0.0, *,
+                  offset_m: float = 0.0, s_start_m: float | None = None) -> TrackInput:
     """What a wheelset meets at times *t* (s, any shape) running at constant *speed_m_s* (m/s) along *track*.
 
     Position: ``s = s_start_m + v*(t - delay_s) - offset_m``. The leading wheelset (offset 0, delay 0) is at

@@ -79,10 +79,9 @@ def track_signals(track, placement: TrackPlacement) -> dict:
     """The track source's signals, ``<key>.<port>`` and ``<key>.<port>Rate`` for each wheelset: functions of time."""
     signals = {}
     for key, offset in placement.offsets.items():
-        history = _History(track, placement.speed, offset, placement.start)
         for q, port in TRACK_PORTS.items():
-            signals[f"{key}.{port}"] = _signal(history, placement.ramp, q, rate=False)
-            signals[f"{key}.{port}Rate"] = _signal(history, placement.ramp, q, rate=True)
+            signals[f"{key}.{port}"] = _signal(track, placement, offset, q, rate=False)
+            signals[f"{key}.{port}Rate"] = _signal(track, placement, offset, q, rate=True)
     return signals
 
 
@@ -250,28 +249,16 @@ def _default(unit: str, name: str) -> float:
     return float(default_start_values(unit).get(name, read_unit(unit).variable(name).start))
 
 
-class _History:
-    """What one wheelset meets (``track.time_history``), computed once for the eight signals that read it."""
+def _signal(track, placement: TrackPlacement, offset: float, quantity: str, rate: bool):
+    """The irregularity (or its rate) a wheelset *offset* behind the first meets, faded in over the placement's
+    ramp so that the run starts from the static position without a jump. ``time_history`` keeps what it computed,
+    so the eight signals of a wheelset share one history."""
+    from .track import time_history
 
-    def __init__(self, track, speed: float, offset: float, start: float):
-        self.track, self.speed, self.offset, self.start = track, speed, offset, start
-        self._t, self._h = None, None
-
-    def at(self, t: np.ndarray):
-        from .track import time_history
-
-        if self._t is None or self._t.shape != np.shape(t) or not np.array_equal(self._t, t):
-            self._t = np.array(t, dtype=float)
-            self._h = time_history(self.track, self.speed, self._t, offset_m=self.offset, s_start_m=self.start)
-        return self._h
-
-
-def _signal(history: _History, ramp: float, quantity: str, rate: bool):
-    """The irregularity (or its rate) a wheelset meets, faded in over *ramp* seconds so that the run starts from
-    the static position without a jump."""
+    ramp = placement.ramp
 
     def signal(t: np.ndarray) -> np.ndarray:
-        h = history.at(t)
+        h = time_history(track, placement.speed, t, offset_m=offset, s_start_m=placement.start)
         x = getattr(h, quantity)
         if ramp <= 0:
             return getattr(h, f"{quantity}_rate") if rate else x
