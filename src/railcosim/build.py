@@ -426,7 +426,7 @@ def compile_flags(sanitize: bool = False) -> list[str]:
         flags += ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
                   "-fno-sanitize-recover=all"]
     else:
-        flags += ["-O2"]
+        flags += ["-O3"]
     return flags
 
 

@@ -85,7 +85,7 @@ class Kernel:
                 return None
             lib.parent.mkdir(parents=True, exist_ok=True)
             tmp = lib.with_name(lib.name + f".{np.random.randint(1 << 30)}.tmp")
-            proc = subprocess.run([cc, "-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
+            proc = subprocess.run([cc, "-O3", "-std=c99", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
                                    str(src), "-o", str(tmp)], capture_output=True, text=True)
             if proc.returncode != 0:
                 warnings.warn(f"the master's C kernel did not compile, the Python loop runs instead:\n{proc.stderr}")
