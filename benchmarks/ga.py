@@ -25,8 +25,9 @@ def main() -> int:
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     p.add_argument("--scenario", default=str(ROOT / "scenarios" / "straight-80kmh.toml"))
     args = p.parse_args()
-    print("| workers | generations | wall (min) | simulations | requests | cache hit rate | rounds | wall per round (s) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| workers | generations | wall (min) | simulations | requests | cache hit rate | rounds | wall per round (s) "
+          "| best Wz | best set |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for w in args.workers:
         with tempfile.TemporaryDirectory() as tmp:
             env = {**os.environ, "RAILCOSIM_BUILD": str(Path(tmp) / "build")}
@@ -38,9 +39,11 @@ def main() -> int:
             import json
 
             s = json.loads((Path(tmp) / "ga" / "summary.json").read_text())
+        b = s["best_set"]
         rounds = sum(math.ceil(g["simulated"] / w) for g in s["generations"])
         print(f"| {w} | {args.generations} | {wall / 60:.1f} | {s['simulations_run']} | {s['fitness_requests']} | "
-              f"{s['cache_hit_rate']:.0%} | {rounds} | {wall / max(rounds, 1):.2f} |", flush=True)
+              f"{s['cache_hit_rate']:.0%} | {rounds} | {wall / max(rounds, 1):.2f} | {s['best_wz']:.4f} | "
+              f"{b['diameter_mm']:.1f} mm, {b['length_cm'] / 100:.2f} m, {b['volume_l']:.1f} L |", flush=True)
     return 0
 
 
