@@ -227,10 +227,11 @@ def main() -> int:
         ("rig sweep of the reservoir volume (Fig. 21: 7 volumes x 24 frequencies)", f"{rig_s:.1f} s"),
     ]
     if not args.quick:
-        contact = contact_three_ways()  # seeded and slow: once
+        runs = [contact_three_ways() for _ in range(args.repeat)]  # seeded: the rates vary, the errors do not
+        contact = {k: tuple(statistics.median(r[k][i] for r in runs) for i in range(3)) for k in runs[0]}
         rows_more += [(f"contact {k}: calls per second, one pose / vectorised; rms s_w error against the search",
                        f"{a:,.0f} / {b:,.0f}; {e * 1e3:.3f} mm") for k, (a, b, e) in contact.items()]
-        ga = {w: median_of(lambda: ga_evaluations_per_second(w), 1) for w in (1, 2)}
+        ga = {w: median_of(lambda: ga_evaluations_per_second(w), args.repeat) for w in (1, 2)}
         rows_more += [(f"GA evaluations per second, {w} worker{'s' if w > 1 else ''} (flagship, 35 s each)",
                        f"{v:.2f} /s ({1 / v:.2f} s each)") for w, v in ga.items()]
     rows = [
