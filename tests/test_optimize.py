@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -139,13 +140,14 @@ def test_a_failing_evaluation_is_recorded_not_fatal(tmp_path):
     from railcosim.evaluation import Evaluator
     from railcosim.paths import scenarios_dir
 
-    # a bag volume of zero makes every AirSpring refuse to initialise: the evaluation fails twice and is recorded
-    bad = Evaluator(scenarios_dir() / "straight-80kmh.toml", SHORT + ["air_spring.bagVolume=0.0"])
-    out = bad([encode(40, 220, 40)])
-    (result,) = out.values()
-    assert "error" in result and "bagVolume" in result["error"]
-    summary = run_ga(GAConfig(generations=1), tmp_path, bad)
-    assert summary["failures"] and summary["best_wz"] is None
+    # an integrator step too long for the fastest mode of Table 10's set 6 (80 mm, 0.4 m, 10 L), not for the
+    # normal set's: that one individual's air springs refuse to initialise, twice, and it is recorded
+    with Evaluator(scenarios_dir() / "straight-80kmh.toml", SHORT + ['air_spring."integrator.stepSize"=0.009'],
+                   workers=2) as bad:
+        out = bad([encode(80, 40, 10), encode(40, 220, 40)])
+        assert "integrator.stepSize" in out[encode(80, 40, 10)]["error"] and "wz" in out[encode(40, 220, 40)]
+        summary = run_ga(GAConfig(generations=1), tmp_path, bad)
+    assert summary["failures"] and summary["best_wz"] is not None  # the run went on
 
 
 def test_pareto_front_keeps_only_the_sets_nothing_beats(tmp_path):
@@ -177,3 +179,29 @@ def test_compare_sets_writes_the_papers_figures(tmp_path):
     assert summary["sets"][2]["peak_frequency_hz"] < summary["sets"][0]["peak_frequency_hz"]
     for name in ("psd_sets.png", "wz_sets.png", "loss_angle_sets.png"):
         assert (out / name).stat().st_size > 10000
+
+
+def test_a_crashing_evaluation_is_recorded_not_fatal(tmp_path):
+    """A unit that dies of SIGSEGV in fmi2DoStep takes down its worker process, not the run."""
+    from lxml import etree
+
+    from foreign import C_DIR
+    from railcosim.build import ensure_unit, fmi_include_dir
+    from railcosim.evaluation import Evaluator
+    from railcosim.paths import scenarios_dir
+
+    lib = tmp_path / "Carbody.so"
+    subprocess.run(["cc", "-shared", "-fPIC", f"-I{fmi_include_dir()}", str(C_DIR / "crashing_unit.c"), "-o",
+                    str(lib)], check=True)
+    crashing = tmp_path / "CrashingCarbody.fmu"
+    with zipfile.ZipFile(ensure_unit("Carbody")) as ours, zipfile.ZipFile(crashing, "w") as out:
+        root = etree.fromstring(ours.read("modelDescription.xml"))
+        root.find("CoSimulation").set("canInterpolateInputs", "false")  # it takes values only
+        out.writestr("modelDescription.xml", etree.tostring(root, xml_declaration=True, encoding="UTF-8"))
+        out.write(lib, "binaries/linux64/Carbody.so")
+    scenario = tmp_path / "crashing.toml"
+    scenario.write_text(f'extends = "{scenarios_dir() / "straight-80kmh.toml"}"\n\n'
+                        f'[units.Carbody]\nfmu = "{crashing.name}"\n')
+    with Evaluator(scenario, SHORT, workers=2) as evaluate:
+        out = evaluate([encode(40, 220, 40), encode(80, 40, 10)])
+    assert all("crashed its worker process" in r["error"] for r in out.values()), out

@@ -32,11 +32,14 @@ GA_KEYS = ("pipeDiameter", "pipeLength", "reservoirVolume")
 FIXED_UNITS = ("Bogie", "Carbody", "TrackContact")  # the same in every evaluation
 
 
-def unit_files(names=FIXED_UNITS) -> dict[str, bytes]:
-    """The built units' FMU files, as bytes to ship to workers."""
+def unit_files(names=FIXED_UNITS, scenario=None) -> dict[str, bytes]:
+    """The units' FMU files as bytes to ship to workers: the scenario's swapped units (``[units.<Name>]``) where it
+    swaps one, else this repository's build."""
     from .build import ensure_unit
+    from .vehicle import swaps_of
 
-    return {name: ensure_unit(name).read_bytes() for name in names}
+    swaps = swaps_of(scenario) if scenario is not None else {}
+    return {name: (swaps[name].fmu if name in swaps else ensure_unit(name)).read_bytes() for name in names}
 
 
 _SHIPPED: dict[str, bytes] = {}          # what this worker process was given at its start
@@ -147,6 +150,18 @@ def _attempt(genome: str, scenario_path: str, overrides: list[str], files: dict[
     return {"genome": genome, "error": last}
 
 
+def _checked(scenario_path: str, overrides: list[str]):
+    """The scenario, its car assembled once here: a swapped unit that does not fit fails now, not in every worker."""
+    from .scenario import load_scenario
+    from .simulate import settings_of, track_of
+    from .vehicle import vehicle_system
+
+    scenario = load_scenario(scenario_path, overrides)
+    s = settings_of(scenario)
+    vehicle_system(scenario, s.duration_s, track_of(scenario, s.speed_kmh / 3.6 * s.duration_s + 40.0))
+    return scenario
+
+
 class Evaluator:
     """The GA's ``evaluate_all``: cached results first, the rest in parallel on *workers* local processes (kept for
     the whole run), or on a Dask cluster (*scheduler*: an address such as tcp://host:8786, or a distributed.Client).
@@ -154,6 +169,8 @@ class Evaluator:
 
     def __init__(self, scenario_path: str | Path, overrides: list[str], cache: FitnessCache | None = None,
                  workers: int = 1, scheduler=None):
+        """Evaluations always run in worker processes (one at least), so that a unit that crashes takes down a
+        worker, not the run."""
         from .build import ensure_unit
 
         for unit in ("AirSpring", "Bogie", "Carbody", "TrackContact"):
@@ -161,7 +178,7 @@ class Evaluator:
         self.scenario_path, self.overrides = str(scenario_path), list(overrides)
         self.cache, self.workers, self.scheduler = cache, workers, scheduler
         self._pool = None
-        self._files = unit_files() if workers > 1 or scheduler is not None else None
+        self._files = unit_files(scenario=_checked(self.scenario_path, self.overrides))
         self._scattered = None  # the files on every Dask worker
 
     def __call__(self, genomes: list[str]) -> dict[str, dict]:
@@ -182,7 +199,7 @@ class Evaluator:
     def _map(self, genomes: list[str]) -> list[dict]:
         if not genomes:
             return []
-        args = ([self.scenario_path] * len(genomes), [self.overrides] * len(genomes))
+        args = (self.scenario_path, self.overrides)
         if self.scheduler is not None:
             from distributed import Client
 
@@ -190,22 +207,62 @@ class Evaluator:
                 self.scheduler = Client(self.scheduler)
             if self._scattered is None:
                 self._scattered = self.scheduler.scatter([self._files], broadcast=True)[0]
-            futures = self.scheduler.map(_attempt, genomes, *args, files=self._scattered, pure=False)
-            return self.scheduler.gather(futures)
-        if self.workers <= 1:
-            return [_attempt(g, self.scenario_path, self.overrides) for g in genomes]
-        if self._pool is None:
-            import multiprocessing
-            import os
-            from concurrent.futures import ProcessPoolExecutor
+            futures = self.scheduler.map(_attempt, genomes, *([a] * len(genomes) for a in args),
+                                         files=self._scattered, pure=False)
+            out = []
+            for g, future in zip(genomes, futures):
+                try:
+                    out.append(future.result())
+                except Exception as e:  # the evaluation took its worker down with it (KilledWorker), or Dask failed
+                    out.append({"genome": g, "error": f"the evaluation ended its Dask worker: {type(e).__name__}: {e}"})
+            return out
+        from concurrent.futures.process import BrokenProcessPool
 
-            # one thread of numerical libraries per worker: an evaluation is a single-threaded C loop, and idle
-            # BLAS threads spinning beside it take the other worker's core (set before the workers start)
-            for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-                os.environ.setdefault(var, "1")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_receive, initargs=(self._files,))
-        return list(self._pool.map(_attempt, genomes, *args))
+        futures = [self._worker_pool().submit(_attempt, g, *args) for g in genomes]
+        out, crashed = {}, []
+        for g, future in zip(genomes, futures):
+            try:
+                out[g] = future.result()
+            except BrokenProcessPool:  # a worker died (a unit crashed): which evaluation did it is found below
+                crashed.append(g)
+        if crashed:
+            self.close()
+            for g in crashed:
+                out[g] = self._alone(g)
+        return [out[g] for g in genomes]
+
+    def _worker_pool(self, workers: int | None = None):
+        """The run's pool of worker processes (or, with *workers*, a new one)."""
+        import multiprocessing
+        import os
+        from concurrent.futures import ProcessPoolExecutor
+
+        if self._pool is not None and workers is None:
+            return self._pool
+        # one thread of numerical libraries per worker: an evaluation is a single-threaded C loop, and idle
+        # BLAS threads spinning beside it take the other worker's core (set before the workers start)
+        for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ.setdefault(var, "1")
+        pool = ProcessPoolExecutor(max_workers=max(1, workers or self.workers), mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_receive, initargs=(self._files,))
+        if workers is None:
+            self._pool = pool
+        return pool
+
+    def _alone(self, genome: str) -> dict:
+        """One evaluation in a process of its own, twice at most: a crash is then recorded as its failure."""
+        from concurrent.futures.process import BrokenProcessPool
+
+        for _ in range(2):
+            pool = self._worker_pool(workers=1)
+            try:
+                return pool.submit(_attempt, genome, self.scenario_path, self.overrides).result()
+            except BrokenProcessPool:
+                pass
+            finally:
+                pool.shutdown()
+        return {"genome": genome, "error": "the evaluation crashed its worker process, twice (a unit died: a signal "
+                                           "such as SIGSEGV, or the process ran out of memory)"}
 
     def close(self) -> None:
         if self._pool is not None:
