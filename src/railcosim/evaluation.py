@@ -10,7 +10,8 @@ so that a repeated individual is never simulated twice, in one run or across run
 The units an individual does not change (``Bogie``, ``Carbody``, ``TrackContact``) reach the workers as the bytes of
 their FMU files, sent once per worker (a local worker's initializer, or Dask's scatter to every worker) and written
 and unpacked once per worker process; nothing live is pickled. A worker needs this package installed from a clone
-and a C compiler: it rebuilds ``AirSpring`` itself.
+and a C compiler: it rebuilds ``AirSpring`` itself. Evaluations run in worker processes only, so that a unit that
+crashes ends its worker, which is replaced, and the evaluation is recorded as failed; the run goes on.
 """
 
 from __future__ import annotations
