@@ -44,7 +44,7 @@ def test_the_car_runs_with_a_users_linear_air_spring(tmp_path):
                         show_progress=False, artifacts=False)
     # the four linear springs carry the carbody as ours do (the same static force), and ride differently
     assert swapped["static"]["wheel_loads_sum_n"] == pytest.approx(ours["static"]["wheel_loads_sum_n"], rel=1e-3)
-    assert 1.0 < swapped["wz_vertical_mean"] < 5.0
+    assert swapped["wz_vertical_mean"] > 1.0 and swapped["wz_vertical_mean"] < 5.0
     assert abs(swapped["wz_vertical_mean"] - ours["wz_vertical_mean"]) > 1e-3
 
 
