@@ -33,12 +33,7 @@ fmi2Component fmi2Instantiate(fmi2String n, fmi2Type type, fmi2String g, fmi2Str
     return s;
 }
 void fmi2FreeInstance(fmi2Component c) { free(c); }
-#define OK(sig) sig { return fmi2OK; }
-OK(fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]))
-OK(fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean a, fmi2Real b, fmi2Real t0, fmi2Boolean d, fmi2Real e))
-OK(fmi2Status fmi2EnterInitializationMode(fmi2Component c))
-OK(fmi2Status fmi2ExitInitializationMode(fmi2Component c))
-OK(fmi2Status fmi2Terminate(fmi2Component c))
+#include "fmi2_trivial.h" /* logging, set-up, initialisation and termination: nothing to do */
 OK(fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet))
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     Spring *s = (Spring *)c;
