@@ -205,3 +205,20 @@ def test_a_crashing_evaluation_is_recorded_not_fatal(tmp_path):
     with Evaluator(scenario, SHORT, workers=2) as evaluate:
         out = evaluate([encode(40, 220, 40), encode(80, 40, 10)])
     assert all("crashed its worker process" in r["error"] for r in out.values()), out
+
+
+def test_the_cache_key_follows_a_swapped_units_content(tmp_path):
+    from railcosim.build import ensure_unit
+    from railcosim.evaluation import context_key
+    from railcosim.paths import scenarios_dir
+
+    fmu = tmp_path / "MyCarbody.fmu"
+    fmu.write_bytes(ensure_unit("Carbody").read_bytes())
+    scenario = tmp_path / "swapped.toml"
+    scenario.write_text(f'extends = "{scenarios_dir() / "straight-80kmh.toml"}"\n\n'
+                        f'[units.Carbody]\nfmu = "{fmu.name}"\n')
+    before = context_key(scenario, SHORT)
+    assert context_key(scenario, SHORT) == before
+    with zipfile.ZipFile(fmu, "a") as zf:  # the same path, other content: cached fitness must not be reused
+        zf.writestr("documentation/changed.txt", "another build")
+    assert context_key(scenario, SHORT) != before

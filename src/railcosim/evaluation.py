@@ -3,9 +3,10 @@
 ``evaluate(genome, scenario_path, overrides)`` runs in a worker process (or a Dask worker): it rebuilds
 ``AirSpring.fmu`` with the set as its start values (lxml, then fmpy's validation of the packaged description against
 the FMI 2.0 schema and of its model structure; the variable names, the same as the base unit's, were checked when
-that was built and validated), runs the scenario with it and returns plain data. ``FitnessCache`` keeps every result under a key of the genome
-and of everything else the result depends on (the scenario as loaded, the units' sources, this package's code),
-so that a repeated individual is never simulated twice, in one run or across runs.
+that was built and validated), runs the scenario with it and returns plain data. ``FitnessCache`` keeps every
+result under a key of the genome and of everything else the result depends on (the scenario as loaded, the units'
+sources, a swapped unit's file, this package's code), so that a repeated individual is never simulated twice, in one
+run or across runs.
 
 The units an individual does not change (``Bogie``, ``Carbody``, ``TrackContact``) reach the workers as the bytes of
 their FMU files, sent once per worker (a local worker's initializer, or Dask's scatter to every worker) and written
@@ -79,6 +80,10 @@ def context_key(scenario_path: str | Path, overrides: list[str]) -> str:
     h = hashlib.sha256(json.dumps(data, sort_keys=True).encode())
     for unit in ("AirSpring", "Bogie", "Carbody", "TrackContact"):
         h.update(_inputs_digest(unit, default_start_values(unit)).encode())
+    from .vehicle import swaps_of
+
+    for name, swap in sorted(swaps_of(scenario).items()):  # a swapped unit by its content, not only its path
+        h.update(name.encode() + b"\0" + hashlib.sha256(swap.fmu.read_bytes()).digest())
     here = Path(__file__).parent
     for module in ("vehicle.py", "simulate.py", "comfort.py", "track.py", "master.py", "master_kernel.c"):
         h.update((here / module).read_bytes())
@@ -244,8 +249,9 @@ class Evaluator:
         # BLAS threads spinning beside it take the other worker's core (set before the workers start)
         for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
             os.environ.setdefault(var, "1")
-        pool = ProcessPoolExecutor(max_workers=max(1, workers or self.workers), mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_receive, initargs=(self._files,))
+        pool = ProcessPoolExecutor(max_workers=max(1, workers or self.workers),
+                                   mp_context=multiprocessing.get_context("spawn"), initializer=_receive,
+                                   initargs=(self._files,))
         if workers is None:
             self._pool = pool
         return pool
