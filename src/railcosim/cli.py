@@ -20,6 +20,13 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scenario_flags(p: argparse.ArgumentParser, quiet: bool = True) -> None:
+    """--set KEY=VALUE for any command that reads a scenario, and --quiet where it shows a progress bar."""
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
+    if quiet:
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def _air_suspension_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("air suspension set (override the scenario)")
     g.add_argument("--reservoir-volume", type=float, metavar="L", help="reservoir volume in litres")
@@ -225,8 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                "package (.ssp: written by export-ssp, or by another tool)")
     p.add_argument("--out", type=Path, default=Path("out/simulate"), help="output folder (default: out/simulate)")
     _air_suspension_flags(p)
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _scenario_flags(p)
     p.add_argument("--monolithic", type=int, metavar="N", default=None,
                    help="run the monolithic reference instead: all units' states under one RK4 with N steps per "
                         "macro step, no FMI boundary in the loop (the co-simulation's reference and speed floor)")
@@ -240,7 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml")
     p.add_argument("out", type=Path, help="the package to write, e.g. out/car.ssp")
     _air_suspension_flags(p)
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
+    _scenario_flags(p, quiet=False)
     p.set_defaults(func=_cmd_export_ssp)
 
     p = sub.add_parser("optimize", help="the paper's GA over the air suspension set, minimising Wz",
@@ -263,8 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the evaluations on this Dask cluster")
     p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     p.add_argument("--export", type=Path, metavar="PATH", help="write the best set's AirSpring.fmu here")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _scenario_flags(p)
     p.set_defaults(func=_cmd_optimize)
 
     p = sub.add_parser("compare-sets", help="the normal, engineering and optimised air suspension sets side by side",
@@ -274,8 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", type=Path)
     p.add_argument("--out", type=Path, default=Path("out/compare-sets"))
     p.add_argument("--ga-summary", type=Path, metavar="SUMMARY", help="add the best set of this GA summary.json")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _scenario_flags(p)
     p.set_defaults(func=_cmd_compare_sets)
 
     p = sub.add_parser("rig", help="air spring test rig: dynamic stiffness and loss angle over frequency",
@@ -285,9 +289,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("out/rig"), help="output folder (default: out/rig)")
     p.add_argument("--amplitude", type=float, metavar="MM", help="excitation amplitude in millimetres")
     _air_suspension_flags(p)
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
     p.add_argument("--fmu", type=Path, help="use this AirSpring-compatible FMU instead of building ours")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _scenario_flags(p)
     p.set_defaults(func=_cmd_rig)
 
     p = sub.add_parser("calibrate", help="anchor the air spring's Presthus estimate to the tested set",
@@ -295,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "[calibration] reference geometry; print them as scenario lines.")
     p.add_argument("scenario", type=Path)
     p.add_argument("--check", action="store_true", help="exit 1 if the scenario's values differ")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
+    _scenario_flags(p, quiet=False)
     p.set_defaults(func=_cmd_calibrate)
 
     p = sub.add_parser("describe", help="print the units' ports and parameters as Markdown (docs/units.md)",
