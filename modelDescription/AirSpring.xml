@@ -209,14 +209,23 @@
     <ScalarVariable name="tested.Cz" valueReference="65" description="C_z,1.8 of the tested set, Fig. 12" causality="parameter" variability="fixed">
       <Real unit="N.(s/m)^beta" start="11508.0"/>
     </ScalarVariable>
-    <ScalarVariable name="calibration.M" valueReference="67" description="Factor on the air-column mass of eq. (6): tested/estimated at the reference geometry (1 = eq. (6) as printed)" causality="parameter" variability="fixed"><Real unit="1" start="1.0"/></ScalarVariable>
-    <ScalarVariable name="calibration.Kvz" valueReference="68" description="Factor on the air-column stiffness of eq. (8): tested/estimated at the reference geometry (1 = eq. (8) as printed)" causality="parameter" variability="fixed"><Real unit="1" start="1.0"/></ScalarVariable>
-    <ScalarVariable name="calibration.Cz" valueReference="69" description="Factor on the pipe damper of eq. (9): tested/estimated at the reference geometry (1 = eq. (9) as printed)" causality="parameter" variability="fixed"><Real unit="1" start="1.0"/></ScalarVariable>
+    <ScalarVariable name="calibration.M" valueReference="67" description="Factor on the air-column mass of eq. (6): tested/estimated at the reference geometry (1 = eq. (6) as printed)" causality="parameter" variability="fixed">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="calibration.Kvz" valueReference="68" description="Factor on the air-column stiffness of eq. (8): tested/estimated at the reference geometry (1 = eq. (8) as printed)" causality="parameter" variability="fixed">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="calibration.Cz" valueReference="69" description="Factor on the pipe damper of eq. (9): tested/estimated at the reference geometry (1 = eq. (9) as printed)" causality="parameter" variability="fixed">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
     <ScalarVariable name="integrator.stepSize" valueReference="66" description="Step of the fixed-step RK4 integrator inside fmi2DoStep; a communication step is split into equal steps no longer than this" causality="parameter" variability="fixed">
       <Real min="1e-07" max="0.01" unit="s" start="0.0001"/>
     </ScalarVariable>
     <ScalarVariable name="useTestedSet" valueReference="1" causality="parameter" variability="fixed" description="true: use the tested set tested.M, tested.Kez, tested.Kvz, tested.Cz (Figs. 12-14); false: derive them from the geometry with eqs. (6)-(9)">
       <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="pipeFlow" valueReference="2" description="true: the air flows through the pipe between bag and reservoir (eqs. (1)-(2): the air column's mass, the pipe loss, the frequency-dependent stiffness); false: a plain spring, the static stiffness Kez of bag and reservoir together, as most vehicle models have it (M = Kvz = Cz = 0)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="80" description="Air-column mass M in use: eq. (6), or tested.M when useTestedSet" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="kg"/>
@@ -280,13 +289,13 @@
       <Unknown index="22"/>
       <Unknown index="23"/>
       <Unknown index="24"/>
-      <Unknown index="56"/>
       <Unknown index="57"/>
       <Unknown index="58"/>
       <Unknown index="59"/>
       <Unknown index="60"/>
       <Unknown index="61"/>
       <Unknown index="62"/>
+      <Unknown index="63"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -41,6 +41,12 @@
     <Unit name="N.s/m">
       <BaseUnit kg="1" s="-1"/>
     </Unit>
+    <Unit name="N/s">
+      <BaseUnit kg="1" m="1" s="-3"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, calls in the wrong state"/>
@@ -325,6 +331,12 @@
     <ScalarVariable name="buffer.force" valueReference="92" description="Lateral force of the lateral buffers and stops on the carbody, eq. (10) (positive: pushes the carbody left)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
+    <ScalarVariable name="friction[1].f" valueReference="114" description="Force of the secondary vertical friction element at the left (+y) vertical damper on the carbody (Dahl model; 0 without friction)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="friction[2].f" valueReference="113" description="Force of the secondary vertical friction element at the right (-y) vertical damper on the carbody (Dahl model; 0 without friction)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
     <ScalarVariable name="primary.force[1]" valueReference="93" description="Vertical force of the primary suspension at the leading left axle box on the frame (static preload included)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
@@ -378,6 +390,12 @@
     </ScalarVariable>
     <ScalarVariable name="der(link[2].x2)" valueReference="110" description="Time derivative of link[2].x2" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="88"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(friction[1].f)" valueReference="112" description="Time derivative of friction[1].f" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N/s" derivative="93"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(friction[2].f)" valueReference="111" description="Time derivative of friction[2].f" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N/s" derivative="94"/>
     </ScalarVariable>
     <ScalarVariable name="mass" valueReference="300" description="Bogie frame mass, Table 1" causality="parameter" variability="fixed">
       <Real min="100.0" max="20000.0" unit="kg" start="2841.3"/>
@@ -493,6 +511,9 @@
     <ScalarVariable name="buffer.z" valueReference="337" description="Height of the lateral buffers above the frame centre of gravity (assumed)" causality="parameter" variability="fixed">
       <Real unit="m" start="0.3"/>
     </ScalarVariable>
+    <ScalarVariable name="buffer.forceFactor" valueReference="349" description="Factor on the force of the lateral buffers of eq. (10) (a softer or stiffer buffer of the same shape); 0 leaves only the stiff stop" causality="parameter" variability="fixed">
+      <Real unit="1" start="1.0" min="0.0" max="100.0"/>
+    </ScalarVariable>
     <ScalarVariable name="link.y" valueReference="338" description="Lateral position +-y of the two connection links (assumed)" causality="parameter" variability="fixed">
       <Real unit="m" start="0.6"/>
     </ScalarVariable>
@@ -525,6 +546,12 @@
     </ScalarVariable>
     <ScalarVariable name="integrator.stepSize" valueReference="348" description="Step of the fixed-step RK4 integrator inside fmi2DoStep (the frame on its primary suspension reaches about 30 Hz: w h = 0.09)" causality="parameter" variability="fixed">
       <Real min="1e-07" max="0.01" unit="s" start="0.0005"/>
+    </ScalarVariable>
+    <ScalarVariable name="friction.force" valueReference="351" description="Sliding force of the secondary vertical friction elements, one at each vertical damper (carbody against frame: guides, seals, bearings); 0: no friction" causality="parameter" variability="fixed">
+      <Real unit="N" start="0.0" min="0.0" max="50000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="friction.stiffness" valueReference="350" description="Stiffness of the friction elements while they stick (Dahl model: the slope of force against displacement at zero force)" causality="parameter" variability="fixed">
+      <Real unit="N/m" start="2000000.0" min="1000.0" max="50000000.0"/>
     </ScalarVariable>
     <ScalarVariable name="primary.preload" valueReference="400" description="Static vertical force of each primary axle box: (frame weight + secondary.staticLoad)/4" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
@@ -586,10 +613,10 @@
       <Unknown index="94"/>
       <Unknown index="95"/>
       <Unknown index="96"/>
-    </Outputs>
-    <Derivatives>
       <Unknown index="97"/>
       <Unknown index="98"/>
+    </Outputs>
+    <Derivatives>
       <Unknown index="99"/>
       <Unknown index="100"/>
       <Unknown index="101"/>
@@ -602,6 +629,10 @@
       <Unknown index="108"/>
       <Unknown index="109"/>
       <Unknown index="110"/>
+      <Unknown index="111"/>
+      <Unknown index="112"/>
+      <Unknown index="113"/>
+      <Unknown index="114"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="43"/>
@@ -672,7 +703,11 @@
       <Unknown index="108"/>
       <Unknown index="109"/>
       <Unknown index="110"/>
-      <Unknown index="160"/>
+      <Unknown index="111"/>
+      <Unknown index="112"/>
+      <Unknown index="113"/>
+      <Unknown index="114"/>
+      <Unknown index="167"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

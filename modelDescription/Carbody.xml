@@ -35,6 +35,12 @@
     <Unit name="s">
       <BaseUnit s="1"/>
     </Unit>
+    <Unit name="Hz">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, calls in the wrong state"/>
@@ -178,6 +184,12 @@
     <ScalarVariable name="sensor[3].a[3]" valueReference="45" description="Acceleration z of the floor point above the rear bogie (kinematic, without gravity), as an accelerometer on the floor sees it after removing g" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
+    <ScalarVariable name="bending.q" valueReference="61" description="First vertical bending mode: the deflection at mid-car (up), from the static sag; 0 for a rigid carbody" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="bending.qd" valueReference="60" description="Rate of bending.q" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
     <ScalarVariable name="der(r[1])" valueReference="46" description="Time derivative of r[1]" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="31"/>
     </ScalarVariable>
@@ -213,6 +225,12 @@
     </ScalarVariable>
     <ScalarVariable name="der(w[3])" valueReference="57" description="Time derivative of w[3]" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="30"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(bending.q)" valueReference="59" description="Time derivative of bending.q" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="46"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(bending.qd)" valueReference="58" description="Time derivative of bending.qd" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="47"/>
     </ScalarVariable>
     <ScalarVariable name="mass" valueReference="200" description="Carbody mass, Table 1" causality="parameter" variability="fixed">
       <Real min="1000.0" max="200000.0" unit="kg" start="33142.0"/>
@@ -262,8 +280,20 @@
     <ScalarVariable name="sensor[3].z" valueReference="215" description="Sensor 3 position z, the floor (assumed)" causality="parameter" variability="fixed">
       <Real unit="m" start="-0.8"/>
     </ScalarVariable>
-    <ScalarVariable name="integrator.stepSize" valueReference="216" description="Step of the fixed-step RK4 integrator inside fmi2DoStep (the carbody modes are below 10 Hz)" causality="parameter" variability="fixed">
+    <ScalarVariable name="integrator.stepSize" valueReference="216" description="Step of the fixed-step RK4 integrator inside fmi2DoStep (the rigid modes are below 10 Hz; with the bending mode w h must stay below 1)" causality="parameter" variability="fixed">
       <Real min="1e-07" max="0.01" unit="s" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="bending.frequency" valueReference="219" description="Natural frequency of the first vertical bending mode of the carbody; 0: a rigid carbody (no bending state is integrated)" causality="parameter" variability="fixed">
+      <Real unit="Hz" start="0.0" min="0.0" max="40.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bending.damping" valueReference="218" description="Damping ratio of the first vertical bending mode" causality="parameter" variability="fixed">
+      <Real unit="1" start="0.02" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bending.length" valueReference="217" description="Length of the carbody body shell as a free-free uniform beam, for the shape of the first vertical bending mode" causality="parameter" variability="fixed">
+      <Real unit="m" start="25.0" min="1.0" max="60.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bending.modalMass" valueReference="400" description="Modal mass of the first vertical bending mode, its shape 1 at mid-car: mass/length times the integral of the shape squared" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -301,10 +331,10 @@
       <Unknown index="43"/>
       <Unknown index="44"/>
       <Unknown index="45"/>
-    </Outputs>
-    <Derivatives>
       <Unknown index="46"/>
       <Unknown index="47"/>
+    </Outputs>
+    <Derivatives>
       <Unknown index="48"/>
       <Unknown index="49"/>
       <Unknown index="50"/>
@@ -315,6 +345,10 @@
       <Unknown index="55"/>
       <Unknown index="56"/>
       <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="13"/>
@@ -362,6 +396,11 @@
       <Unknown index="55"/>
       <Unknown index="56"/>
       <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="82"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -193,6 +193,9 @@
     <ScalarVariable name="axleBox.a[3]" valueReference="45" description="Acceleration z of the wheelset centre (axle box sensor, kinematic, without gravity)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
+    <ScalarVariable name="rotationAngle" valueReference="75" description="Angle the wheelset has turned through since the start, at the spin V/r0 (it places the wheels' out-of-roundness)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
     <ScalarVariable name="rail[1].y" valueReference="46" description="Lateral displacement of the left rail from its irregular position's static point" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
@@ -248,28 +251,31 @@
       <Real unit="rad/s2" derivative="26"/>
     </ScalarVariable>
     <ScalarVariable name="der(rail[1].y)" valueReference="64" description="Time derivative of rail[1].y" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="46"/>
-    </ScalarVariable>
-    <ScalarVariable name="der(rail[1].z)" valueReference="65" description="Time derivative of rail[1].z" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="47"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rail[1].vy)" valueReference="66" description="Time derivative of rail[1].vy" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="48"/>
+    <ScalarVariable name="der(rail[1].z)" valueReference="65" description="Time derivative of rail[1].z" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="48"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rail[1].vz)" valueReference="67" description="Time derivative of rail[1].vz" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(rail[1].vy)" valueReference="66" description="Time derivative of rail[1].vy" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="49"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rail[2].y)" valueReference="68" description="Time derivative of rail[2].y" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="50"/>
+    <ScalarVariable name="der(rail[1].vz)" valueReference="67" description="Time derivative of rail[1].vz" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="50"/>
     </ScalarVariable>
-    <ScalarVariable name="der(rail[2].z)" valueReference="69" description="Time derivative of rail[2].z" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(rail[2].y)" valueReference="68" description="Time derivative of rail[2].y" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="51"/>
     </ScalarVariable>
+    <ScalarVariable name="der(rail[2].z)" valueReference="69" description="Time derivative of rail[2].z" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="52"/>
+    </ScalarVariable>
     <ScalarVariable name="der(rail[2].vy)" valueReference="70" description="Time derivative of rail[2].vy" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="52"/>
+      <Real unit="m/s2" derivative="53"/>
     </ScalarVariable>
     <ScalarVariable name="der(rail[2].vz)" valueReference="71" description="Time derivative of rail[2].vz" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="53"/>
+      <Real unit="m/s2" derivative="54"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(rotationAngle)" valueReference="74" description="Time derivative of rotationAngle" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="46"/>
     </ScalarVariable>
     <ScalarVariable name="staticHeight" valueReference="72" description="Height of the wheelset centre in the table's frame at its static position, found when initialization ends for the load in the inputs" causality="local" variability="fixed" initial="calculated">
       <Real unit="m"/>
@@ -343,6 +349,18 @@
     <ScalarVariable name="integrator.stepSize" valueReference="321" description="Step of the fixed-step RK4 integrator inside fmi2DoStep: the rail on the Hertz spring reaches about 450 Hz (w h = 0.55; 0.1 ms gives the same Wz to four digits)" causality="parameter" variability="fixed">
       <Real min="1e-07" max="0.01" unit="s" start="0.0002"/>
     </ScalarVariable>
+    <ScalarVariable name="outOfRound.order" valueReference="1" description="Harmonic order of the wheels' out-of-roundness (1: eccentric, 2: oval, n: an n-sided polygon)" causality="parameter" variability="fixed">
+      <Integer start="1" min="1" max="40"/>
+    </ScalarVariable>
+    <ScalarVariable name="outOfRound.amplitude" valueReference="324" description="Amplitude of the wheels' out-of-roundness: the radius of each wheel varies by amplitude cos(order angle + phase); 0: round wheels" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.0" min="0.0" max="0.005"/>
+    </ScalarVariable>
+    <ScalarVariable name="outOfRound.phase[1]" valueReference="323" description="Phase of the left wheel's out-of-roundness at the start" causality="parameter" variability="fixed">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="outOfRound.phase[2]" valueReference="322" description="Phase of the right wheel's out-of-roundness at the start" causality="parameter" variability="fixed">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -385,9 +403,9 @@
       <Unknown index="51"/>
       <Unknown index="52"/>
       <Unknown index="53"/>
+      <Unknown index="54"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="54"/>
       <Unknown index="55"/>
       <Unknown index="56"/>
       <Unknown index="57"/>
@@ -405,6 +423,8 @@
       <Unknown index="69"/>
       <Unknown index="70"/>
       <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="15"/>
@@ -464,6 +484,8 @@
       <Unknown index="69"/>
       <Unknown index="70"/>
       <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -11,7 +11,8 @@
  * quadratic law at the reference pipe velocity v_ref, each scaled by a calibration factor (tested/estimated at a
  * reference geometry; 1 gives the equations as printed):
  *   r = Vr/(Vb + Vr),  a = (Ae/As)*r,  M = cM*ls*As*rho*a^2,  Cz = cC*rho*kt*As*a^(1+beta)*v_ref^(2-beta)/2,
- *   K(V) = 1/(1/(n*p0*Ae^2/V + pg*dAe/dz) + 1/Kaux),  Kez = K(Vb + Vr),  Kvz = cK*(K(Vb) - Kez). */
+ *   K(V) = 1/(1/(n*p0*Ae^2/V + pg*dAe/dz) + 1/Kaux),  Kez = K(Vb + Vr),  Kvz = cK*(K(Vb) - Kez).
+ * With pipeFlow false the air spring is the plain spring most vehicle models use: Kez alone (M = Kvz = Cz = 0). */
 #include <math.h>
 
 #include "unit.h"
@@ -74,6 +75,10 @@ fmi2Status unit_calculate_parameters(Instance *inst) {
         RV(Kvz) = RV(calibration_Kvz) * (air_stiffness(inst, Vb) - RV(Kez));
         RV(Cz) = RV(calibration_Cz) * 0.5 * rho * RV(lossCoefficient) * As * pow(a, 1.0 + beta) *
                  pow(RV(referencePipeVelocity), 2.0 - beta);
+    }
+
+    if (!BV(pipeFlow)) { /* a plain spring: no air column, the bag and the reservoir as one volume */
+        RV(M) = RV(Kvz) = RV(Cz) = 0.0;
     }
 
     double h = RV(integrator_stepSize);

@@ -9,7 +9,13 @@
  * vertical damper (Table 3, bilinear), and the static preload. Secondary: the two air springs' forces (inputs,
  * from AirSpring units fed with the relative motion this unit outputs), two vertical and two lateral dampers
  * (Table 3), the lateral buffers and stops (eq. (10)), two longitudinal connection links with the Haupt-Sedlan
- * radial element (eq. (11), Table 4). */
+ * radial element (eq. (11), Table 4).
+ *
+ * Effects a model may add (docs/effects.md): buffer.forceFactor scales eq. (10); friction.force > 0 puts a friction
+ * element beside each secondary vertical damper, in the Dahl form (Dahl 1968):
+ *   f' = k_f d' (1 - (f/F_c) sign(d')),
+ * so that it sticks with stiffness k_f at small motion and slides at F_c; the force on the carbody is -f. Its
+ * relaxation while sliding is held to what the RK4 step can follow (friction_rate). */
 #include <math.h>
 
 #include "unit.h"
@@ -37,7 +43,7 @@ static double buffer_force(const Instance *inst, double y) {
     double x = fabs(y), gap = RV(buffer_gap), stop = RV(buffer_stop);
     if (x < gap) return 0.0;
     double u = (fmin(x, stop) - gap) * 1e3;
-    double f = 1e3 * ((((5e-5 * u - 0.0019) * u + 0.0144) * u + 1.1525) * u + 0.100);
+    double f = RV(buffer_forceFactor) * 1e3 * ((((5e-5 * u - 0.0019) * u + 0.0144) * u + 1.1525) * u + 0.100);
     if (x > stop) f += RV(buffer_stopStiffness) * (x - stop);
     return copysign(f, y);
 }
@@ -53,7 +59,8 @@ fmi2Status unit_calculate_parameters(Instance *inst) {
                 R_primaryDamper_a2, R_primaryDamper_a3, R_secondaryDamper_a1,
                 R_secondaryDamper_a2, R_secondaryDamper_a3, R_buffer_gap,
                 R_buffer_stopStiffness, R_link_k, R_hauptSedlan_k, R_hauptSedlan_zeta,
-                R_secondary_staticLoad});
+                R_secondary_staticLoad, R_buffer_forceFactor, R_friction_force});
+    if (!unit_require_positive(inst, R_friction_stiffness)) return fmi2Error;
     REQUIRE_ALL(inst, unit_require_finite, {R_gravity, R_axleBox_z, R_interface_z, R_airSpring_y, R_airSpring_z,
                 R_primaryDamper_b2, R_primaryDamper_b3, R_secondaryDamper_b2, R_secondaryDamper_b3,
                 R_verticalDamper_y, R_lateralDamper_z, R_buffer_z, R_link_y, R_link_z, R_sensor_x,
@@ -70,6 +77,7 @@ fmi2Status unit_calculate_parameters(Instance *inst) {
 void unit_initialize_states(Instance *inst) {
     for (int k = 0; k < 3; k++) VEC(r)[k] = VEC(phi)[k] = VEC(v)[k] = VEC(w)[k] = 0.0;
     RV(link_1_x2) = RV(link_2_x2) = 0.0;
+    RV(friction_1_f) = RV(friction_2_f) = 0.0;
 }
 
 typedef struct {
@@ -104,7 +112,17 @@ static void secondary_motion(Instance *inst, const double q[3], const double p[3
 }
 
 /* All element forces: the wrenches on the carbody, the frame and the wheelsets; the link states' rates. */
-static void forces(Instance *inst, double dx2[2]) {
+/* Dahl friction: the rate of its force f (on the frame, along the relative motion d of carbody against frame) */
+static double friction_rate(const Instance *inst, double f, double dv) {
+    if (RV(friction_force) <= 0.0) return 0.0;
+    double rate = RV(friction_stiffness) * (dv - fabs(dv) * f / RV(friction_force));
+    /* while sliding, f relaxes to +-F_c at k_f |d'|/F_c; faster than 1/h the fixed-step RK4 cannot follow, so the
+     * relaxation is held at 1/h there (the sliding force and the sticking stiffness stay as given) */
+    double relaxation = RV(friction_stiffness) * fabs(dv) / RV(friction_force) * RV(integrator_stepSize);
+    return relaxation > 1.0 ? rate / relaxation : rate;
+}
+
+static void forces(Instance *inst, double dx2[2], double df[2]) {
     Wrench body = {{0}, {0}}, frame = {{0}, {0}}, wheelset[2] = {{{0}, {0}}, {{0}, {0}}};
     const double hi = RV(interface_z);
     double d[3], dv[3];
@@ -120,7 +138,9 @@ static void forces(Instance *inst, double dx2[2]) {
         double y = s == 0 ? RV(verticalDamper_y) : -RV(verticalDamper_y);
         const double q[3] = {0, y, 0}, p[3] = {0, y, hi};
         secondary_motion(inst, q, p, d, dv);
-        const double f[3] = {0, 0, -bilinear(inst, R_secondaryDamper_a1, dv[2])};
+        double friction = s == 0 ? RV(friction_1_f) : RV(friction_2_f);
+        df[s] = friction_rate(inst, friction, dv[2]);
+        const double f[3] = {0, 0, -bilinear(inst, R_secondaryDamper_a1, dv[2]) - friction};
         secondary(&body, &frame, q, p, f);
     }
     /* two lateral dampers side by side, and the lateral buffers, at their heights on the centre line */
@@ -191,10 +211,12 @@ static void forces(Instance *inst, double dx2[2]) {
 }
 
 void unit_derivatives(Instance *inst) {
-    double dx2[2];
-    forces(inst, dx2);
+    double dx2[2], df[2];
+    forces(inst, dx2, df);
     RV(der_link_1_x2) = dx2[0];
     RV(der_link_2_x2) = dx2[1];
+    RV(der_friction_1_f) = df[0];
+    RV(der_friction_2_f) = df[1];
 }
 
 void unit_outputs(Instance *inst) {

@@ -9,7 +9,11 @@
  *
  * Track frame: x forward, y left, z up. The wheelset's states r, v measure from its static position, found
  * when initialization ends for the load in the inputs (staticHeight, in the table's frame: the wheelset centre
- * at z = 0 touches the undeflected design rails); the rails' states are absolute in that frame. */
+ * at z = 0 touches the undeflected design rails); the rails' states are absolute in that frame.
+ *
+ * Out-of-round wheels (docs/effects.md): the radius of wheel s at its contact varies by
+ *   dr_s = outOfRound.amplitude cos(outOfRound.order theta + outOfRound.phase[s]),  theta' = V/r0,
+ * which deepens the normal approach by dr_s cos(delta): periodic excitation at the wheel rotation's harmonics. */
 #include <math.h>
 
 #include "contact_mechanics.h"
@@ -52,7 +56,12 @@ fmi2Status unit_calculate_parameters(Instance *inst) {
                 R_contactHalfDistance, R_rail_mass, R_rail_kz, R_rail_ky, R_youngsModulus,
                 R_friction_mu0, R_friction_kA, R_friction_kS, R_integrator_stepSize});
     REQUIRE_ALL(inst, unit_require_nonnegative, {R_rail_cz, R_rail_cy, R_friction_A, R_friction_B, R_contactDamping});
-    if (!unit_require_finite(inst, R_gravity)) return fmi2Error;
+    REQUIRE_ALL(inst, unit_require_finite, {R_gravity, R_outOfRound_phase_1, R_outOfRound_phase_2});
+    if (!unit_require_nonnegative(inst, R_outOfRound_amplitude)) return fmi2Error;
+    if (IV(outOfRound_order) < 1) {
+        unit_error(inst, "Parameter outOfRound.order = %d must be 1 or more.", (int)IV(outOfRound_order));
+        return fmi2Error;
+    }
     if (!(RV(poissonRatio) >= 0 && RV(poissonRatio) < 0.5)) {
         unit_error(inst, "Parameter poissonRatio = %g must lie in [0, 0.5).", RV(poissonRatio));
         return fmi2Error;
@@ -110,6 +119,7 @@ void unit_initialize_states(Instance *inst) {
     RV(v_1) = RV(v_2) = RV(v_3) = RV(w_1) = RV(w_3) = 0.0;
     RV(rail_1_y) = yr[0], RV(rail_2_y) = yr[1], RV(rail_1_z) = zr[0], RV(rail_2_z) = zr[1];
     RV(rail_1_vy) = RV(rail_2_vy) = RV(rail_1_vz) = RV(rail_2_vz) = 0.0;
+    RV(rotationAngle) = 0.0;
 }
 
 void unit_derivatives(Instance *inst) {
@@ -144,8 +154,13 @@ void unit_derivatives(Instance *inst) {
         const double sd = sin(g.delta), cd = cos(g.delta);
         const double n[3] = {0.0, -sign * sd, cd}; /* from the rail into the wheel */
         const double t[3] = {0.0, cd, sign * sd};  /* lateral, in the contact plane */
-        double approach = (g.z_touch - (RV(staticHeight) + RV(r_3) - rz[s])) * cd;
-        double approach_rate = -(dv[1] * n[1] + dv[2] * n[2]);
+        /* the wheel's out-of-roundness at its contact: a larger radius, a deeper approach */
+        const double order = IV(outOfRound_order), phase = s == 0 ? RV(outOfRound_phase_1) : RV(outOfRound_phase_2);
+        const double angle = order * RV(rotationAngle) + phase;
+        const double dr = RV(outOfRound_amplitude) * cos(angle);
+        const double dr_rate = -RV(outOfRound_amplitude) * order * spin * sin(angle);
+        double approach = (g.z_touch + dr - (RV(staticHeight) + RV(r_3) - rz[s])) * cd;
+        double approach_rate = -(dv[1] * n[1] + dv[2] * n[2]) + dr_rate * cd;
         double N = 0.0, Fx = 0.0, Fy = 0.0;
         HertzShape shape;
         if (approach > 0 && hertz_shape(0.5 * g.kappa_roll, 0.5 * fmax(g.kappa_w + g.kappa_r, 1e-3), &shape) &&
@@ -178,6 +193,7 @@ void unit_derivatives(Instance *inst) {
     }
     const double m = RV(mass), Iy = RV(inertia_2);
     RV(der_r_1) = RV(v_1), RV(der_r_2) = RV(v_2), RV(der_r_3) = RV(v_3);
+    RV(der_rotationAngle) = spin;
     RV(der_phi_1) = RV(w_1), RV(der_phi_3) = RV(w_3);
     RV(der_v_1) = (force[0] + RV(primary_f_1)) / m;
     RV(der_v_2) = (force[1] + RV(primary_f_2)) / m;

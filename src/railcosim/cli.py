@@ -202,6 +202,60 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare_scenario
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    summary = compare_scenario(scenario, args.measurements, args.out, show_progress=not args.quiet)
+    before = summary.get("before")
+    line = f"overall error {summary['overall_error_db']:.2f} dB (rms band level error)"
+    if before:
+        line += (f"; before the effects {before['overall_error_db']:.2f} dB: the error is "
+                 f"{summary['error_ratio']:.2f} of it")
+    print(line)
+    for direction, w in summary["wz"].items():
+        text = f"  Wz {direction}: measured {w['measured']:.3f}, model {w['simulated']:.3f} " \
+               f"({100 * w['relative_error']:+.1f} %)"
+        if before and direction in before["wz"]:
+            text += f"; before {before['wz'][direction]['simulated']:.3f}"
+        print(text)
+    print("  where it fails (worst channel/band cells):")
+    for c in summary["worst_cells"][:5]:
+        print(f"    {c['channel']:<16} {c['band_hz']:>6.3g} Hz {c['error_db']:+6.1f} dB  {c['says']}")
+    print(f"wrote {Path(args.out) / 'report.html'} and summary.json")
+    return 0
+
+
+def _cmd_diagnose(args: argparse.Namespace) -> int:
+    from .diagnose import diagnose_scenario
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    candidates = args.effects.split(",") if args.effects else None
+    summary = diagnose_scenario(scenario, args.measurements, args.out, workers=args.workers,
+                                candidates=candidates, show_progress=not args.quiet)
+    print(summary["verdict"])
+    print(f"{'effect':<42} {'signature':>9} {'error':>6} {'dBIC':>8} {'held-out':>8}  explains")
+    for c in summary["ranking"]:
+        print(f"{c['title']:<42} {c['signature']:>9.2f} {c['error_ratio']:>6.2f} {c['delta_bic']:>8.1f} "
+              f"{c['cv_ratio']:>8.2f}  {'yes' if c['explains'] else 'no'}")
+    if summary.get("add_line"):
+        print(f"add it: [effects] {summary['add_line']}   (written: {Path(args.out) / summary['files'][1]})")
+    print(f"wrote {Path(args.out) / 'report.html'} and summary.json")
+    return 0
+
+
+def _cmd_synthesize(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+    from .synthetic import synthesize
+
+    path = synthesize(load_scenario(args.scenario, args.set), args.out, duration_s=args.duration,
+                      noise=args.noise, start_s=args.start, seed=args.seed, show_progress=not args.quiet)
+    print(f"wrote {path}")
+    return 0
+
+
 def _cmd_describe(args: argparse.Namespace) -> int:
     from .unitdoc import unit_markdown, units_markdown
 
@@ -301,6 +355,50 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_flags(p, quiet=False)
     p.set_defaults(func=_cmd_calibrate)
 
+    p = sub.add_parser("compare", help="the model against measured accelerations: where it fails",
+                       description="Simulate what the scenario's sensor map ([measurement]) measured, align each "
+                                   "record by cross-correlation, and report per channel the rms error, Theil's U "
+                                   "and its split, the cross-correlation, the one-third-octave band level errors, "
+                                   "the coherence and Wz measured against simulated; report.html ranks the worst "
+                                   "channel/band cells first. A scenario that adds [effects] is also compared "
+                                   "without them, side by side.")
+    p.add_argument("scenario", type=Path, help="scenario with a [measurement] sensor map, e.g. "
+                                               "scenarios/measured-80kmh.toml")
+    p.add_argument("measurements", type=Path, nargs="+", metavar="MEASUREMENT",
+                   help="measured record(s): CSV (units in the header or a .units.toml sidecar) or MDF4")
+    p.add_argument("--out", type=Path, default=Path("out/compare"), help="output folder (default: out/compare)")
+    _scenario_flags(p)
+    p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("diagnose", help="which physical effect the model lacks, from measured accelerations",
+                       description="Compare, read the residual's signatures (fixed or moving with speed, amplitude, "
+                                   "where on the car), then add each effect of the catalogue (docs/effects.md), fit "
+                                   "its parameters to the records and rank the candidates by the fall of the "
+                                   "error, AIC/BIC and blocked cross-validation. Says why the top candidate is "
+                                   "chosen, or that none explains the residual; writes the scenario with the "
+                                   "claimed effect added (one line).")
+    p.add_argument("scenario", type=Path, help="scenario with a [measurement] sensor map")
+    p.add_argument("measurements", type=Path, nargs="+", metavar="MEASUREMENT",
+                   help="measured record(s); records at two speeds tell a fixed peak from one that moves")
+    p.add_argument("--out", type=Path, default=Path("out/diagnose"), help="output folder (default: out/diagnose)")
+    p.add_argument("--workers", type=int, default=2, help="processes fitting candidates at once (default 2)")
+    p.add_argument("--effects", metavar="NAME,NAME", help="only these candidates (default: the whole catalogue)")
+    _scenario_flags(p)
+    p.set_defaults(func=_cmd_diagnose)
+
+    p = sub.add_parser("synthesize", help="write what a (truth) model's sensors would have measured, as a CSV",
+                       description="Simulate a scenario with a [measurement] sensor map and write its channels as a "
+                                   "measurement: sensor noise, an unknown start within max_offset_s, a speed "
+                                   "channel. For testing compare and diagnose on data with a known effect.")
+    p.add_argument("scenario", type=Path, help="the truth model, e.g. one that adds [effects]")
+    p.add_argument("--out", type=Path, required=True, help="the CSV to write")
+    p.add_argument("--duration", type=float, default=20.0, help="length of the record in s (default 20)")
+    p.add_argument("--noise", type=float, default=0.03, help="sensor noise, a fraction of each channel's rms")
+    p.add_argument("--start", type=float, default=None, help="simulation time at which the record starts (s)")
+    p.add_argument("--seed", type=int, default=1)
+    _scenario_flags(p)
+    p.set_defaults(func=_cmd_synthesize)
+
     p = sub.add_parser("describe", help="print the units' ports and parameters as Markdown (docs/units.md)",
                        description="Print each unit's variables from its modelDescription as Markdown tables.")
     p.add_argument("units", nargs="*", help="unit names (default: all)")
@@ -314,6 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from .build import BuildError
     from .master import SimulationError
+    from .measurement import MeasurementError
     from .scenario import ScenarioError
     from .units import UnitError
 
@@ -327,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ScenarioError, BuildError, UnitError, SimulationError) as e:
+    except (ScenarioError, BuildError, UnitError, SimulationError, MeasurementError) as e:
         print(f"railcosim {args.command}: error: {e}", file=sys.stderr)
         return 2
     except (ValueError, KeyError, OSError) as e:

@@ -34,6 +34,8 @@ SCHEMA: dict[str, dict[str, type | tuple | None] | type] = {
     "bogie": None,          # start values of Bogie.fmu
     "track_contact": None,  # start values of TrackContact.fmu
     "units": None,          # units swapped for other FMUs: [units.AirSpring] fmu = "...", parameters = {...}
+    "effects": None,        # physical effects added to the model by name (effects.py): carbody_bending = {...}
+    "measurement": None,    # the sensor map of measured data: channels, time and speed columns (measurement.py)
     "track": {
         "spectrum": str, "level": (str, int), "seed": int, "level_factor": (int, float, dict), "file": str,
         "ds_m": (int, float), "wavelength_band_m": list,
@@ -68,6 +70,8 @@ class Scenario:
     text: str
     # where each top-level table or key came from: the file that set it (its path and text), or "--set"
     origins: dict[str, tuple[Path, str] | str] = field(default_factory=dict)
+    # the data as written, before the [effects] were merged into the units' tables (effects.apply_effects)
+    base_data: dict[str, Any] | None = None
 
     def get(self, dotted: str, default: Any = None) -> Any:
         node: Any = self.data
@@ -171,6 +175,13 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, _chain: 
         scenario.origins = {dotted: (path, text) for dotted in _dotted_keys(data)}
     for item in overrides or []:
         apply_override(scenario, item)
+    if not _chain and scenario.get("effects"):
+        import copy
+
+        from .effects import apply_effects
+
+        scenario.base_data = copy.deepcopy(scenario.data)
+        apply_effects(scenario)
     return scenario
 
 

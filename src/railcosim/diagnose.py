@@ -1,0 +1,499 @@
+"""Which physical effect is missing: signatures in the residual, refits of each candidate, and the evidence.
+
+``diagnose_scenario(scenario, paths, out_dir)`` compares the model with the records (compare.py), reads the
+residual's signatures (does its peak stay at one frequency or move with speed, does it depend on the amplitude,
+where on the car does it appear), then adds each effect of the catalogue (effects.py) in turn and fits its
+parameters to the records. Each candidate is scored by the fall of the error, AIC and BIC for the parameters it adds
+and blocked cross-validation; the top candidate is claimed only when all of them agree (``CLAIM``) and its signature
+does not speak against it. The words, the ranking and the fitted parameters go to ``report.html`` and
+``summary.json``; ``with_<effect>.toml`` is the scenario with the claimed effect added, one line.
+
+The residual cells are the band level errors E_b (dB) of every channel, one-third-octave band and record
+(compare.py); the fits minimise their sum of squares, RSS, and with N cells and k fitted parameters
+AIC = N ln(RSS/N) + 2k, BIC = N ln(RSS/N) + k ln N (docs/measurements.md).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .compare import (_band_edges, _psd, band_errors, band_powers, comparison_summary, load_measurements,
+                      record_speed, run_comparisons, segment, simulate_channels)
+from .effects import CATALOGUE, effect, present_values, with_effects
+from .scenario import Scenario
+
+__all__ = ["CLAIM", "Evidence", "Candidate", "signatures", "fit_candidate", "diagnose_scenario"]
+
+# What a claim needs (docs/measurements.md): the error down to this fraction or less, BIC lower by this much, the
+# cross-validated error down to this fraction, better in every held-out block, and a signature score of at least this.
+CLAIM = {"error_ratio": 0.75, "delta_bic": -10.0, "cv_ratio": 0.8, "signature": 0.25}
+FIT_EVALUATIONS = 16        # least-squares evaluations per candidate after the scan
+SCAN_POINTS = 5             # points of the first parameter's range looked at before the local fit
+
+
+@dataclass
+class Target:
+    """What the fits aim at: the measured band powers, whole and per block, with the alignment fixed."""
+
+    sensor_map: object
+    measurements: list
+    offsets: list[float]
+    speeds: list[float]
+    durations: list[float]
+    blocks: int
+    measured: list[dict]          # per record: channel -> band powers
+    measured_blocks: list[list]   # per record, per block: channel -> band powers
+
+    def block_slices(self, n: int) -> list[slice]:
+        edges = np.linspace(0, n, self.blocks + 1).astype(int)
+        return [slice(a, b) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def _target(sensor_map, measurements, comparisons) -> Target:
+    shortest = min(m.duration for m in measurements)
+    blocks = int(np.clip(shortest // 5.0, 2, 4))
+    t = Target(sensor_map, measurements, [c.offset_s for c in comparisons], [], [], blocks, [], [])
+    for m in measurements:
+        t.measured.append({n: band_powers(x, m.fs) for n, x in m.channels.items()})
+        t.measured_blocks.append([{n: band_powers(x[s], m.fs) for n, x in m.channels.items()}
+                                  for s in t.block_slices(len(m.time))])
+        t.durations.append(sensor_map.start_s + sensor_map.max_offset_s + m.duration + 0.5)
+    return t
+
+
+def residual_cells(scenario: Scenario, target: Target) -> tuple[np.ndarray, np.ndarray]:
+    """E_b of every cell (all records, channels, bands) for the model *scenario*; and per block (blocks x cells)."""
+    whole, per_block = [], [[] for _ in range(target.blocks)]
+    for i, m in enumerate(target.measurements):
+        model = simulate_channels(scenario, target.sensor_map, target.speeds[i], target.durations[i])
+        sim = segment(model, target.offsets[i], len(m.time))
+        slices = target.block_slices(len(m.time))
+        for name in m.channels:
+            whole.append(band_errors(target.measured[i][name], band_powers(sim[name], m.fs)))
+            for b, s in enumerate(slices):
+                per_block[b].append(band_errors(target.measured_blocks[i][b][name], band_powers(sim[name][s], m.fs)))
+    return np.concatenate(whole), np.array([np.concatenate(b) for b in per_block])
+
+
+# --------------------------------------------------------------------------------------------------- signatures
+
+@dataclass
+class Evidence:
+    """What the baseline residual shows, in numbers and in words."""
+
+    peak_hz: list[float]              # per record: where the measured spectrum exceeds the model most
+    peak_channel: list[str]
+    speeds: list[float]               # m/s
+    moves_with_speed: bool | None     # None: one speed only (or speeds too close to tell)
+    location: dict[str, float]        # channel group -> rms E_b (dB)
+    low_frequency_share: float        # of the squared error, the part below 3 Hz
+    lateral_share: float              # of the squared error, the part in lateral channels
+    kurtosis_excess: float            # lateral: measured minus simulated kurtosis (0 without lateral channels)
+    amplitude_slope: float            # d log(rms_meas/rms_sim) / d log(rms_sim), carbody vertical, 2 s windows
+    rotation_hz: list[float]          # per record: the wheel's rotation frequency v/(2 pi r0)
+    notes: list[str] = field(default_factory=list)
+
+
+def _group(ch) -> str:
+    if ch.body == "carbody":
+        if ch.axis == 3:
+            return "carbody mid vertical" if abs(ch.position[0]) < 3.0 else "carbody ends vertical"
+        return "carbody lateral" if ch.axis == 2 else "carbody longitudinal"
+    if ch.body.startswith("bogie"):
+        return "bogie frame"
+    return "axle box"
+
+
+def _kurtosis(x: np.ndarray) -> float:
+    x = x - x.mean()
+    return float(np.mean(x ** 4) / max(np.mean(x ** 2) ** 2, 1e-300))
+
+
+def signatures(scenario: Scenario, sensor_map, comparisons) -> Evidence:
+    """The residual's signatures from the baseline comparisons (one per record)."""
+    from .build import default_start_values
+
+    radius = float((scenario.get("track_contact") or {}).get("nominalRadius")
+                   or default_start_values("TrackContact").get("nominalRadius", 0.43))
+    peaks, channels, speeds, rotation = [], [], [], []
+    groups: dict[str, list[float]] = {}
+    low = lateral = total = 0.0
+    kurt, slopes = [], []
+    for c in comparisons:
+        m = c.measurement
+        fs = m.fs
+        speeds.append(float(c.measurement.mean_speed or scenario.get("simulation.speed_kmh", 80.0) / 3.6))
+        rotation.append(speeds[-1] / (2 * math.pi * radius))
+        best = (-math.inf, None, None)
+        for name, metric in c.metrics.items():
+            ch = sensor_map.channels[name]
+            e = np.array(metric["band_error_db"])
+            groups.setdefault(_group(ch), []).extend((e ** 2).tolist())
+            bands = np.array(c.bands)
+            low += float(np.sum(e[bands < 3.0] ** 2))
+            total += float(np.sum(e ** 2))
+            if ch.axis == 2:
+                lateral += float(np.sum(e ** 2))
+                kurt.append(_kurtosis(m.channels[name]) - _kurtosis(c.simulated[name]))
+            # where the measured spectrum exceeds the model most: the excess power, line by line, on a log scale
+            f, pm = _psd(m.channels[name], fs)
+            _, ps = _psd(c.simulated[name], fs)
+            keep = (f >= 0.5) & (f <= 0.4 * fs)
+            excess = np.log10((pm[keep] + 1e-3 * pm[keep].max()) / (ps[keep] + 1e-3 * pm[keep].max()))
+            k = int(np.argmax(excess))
+            score = float(excess[k]) * float(np.sqrt(np.mean(e ** 2)))
+            if score > best[0]:
+                best = (score, float(f[keep][k]), name)
+            if ch.body == "carbody" and ch.axis == 3:
+                w = int(2 * fs)
+                pieces = [(np.sqrt(np.mean(m.channels[name][i:i + w] ** 2)), np.sqrt(np.mean(c.simulated[name][i:i + w] ** 2)))
+                          for i in range(0, len(m.time) - w + 1, w)]
+                if len(pieces) >= 3:
+                    a = np.log([p[1] for p in pieces])
+                    r = np.log([p[0] / p[1] for p in pieces])
+                    if np.ptp(a) > 0:
+                        slopes.append(float(np.polyfit(a, r, 1)[0]))
+        peaks.append(best[1])
+        channels.append(best[2])
+    moves = None
+    if len(speeds) >= 2 and max(speeds) / min(speeds) > 1.15:
+        i, j = int(np.argmax(speeds)), int(np.argmin(speeds))
+        ratio_f = peaks[i] / peaks[j]
+        ratio_v = speeds[i] / speeds[j]
+        moves = abs(math.log(ratio_f / ratio_v)) < abs(math.log(ratio_f))
+    return Evidence(peaks, channels, speeds, moves, {g: float(np.sqrt(np.mean(v))) for g, v in groups.items()},
+                    low / total if total else 0.0, lateral / total if total else 0.0,
+                    float(np.mean(kurt)) if kurt else 0.0, float(np.mean(slopes)) if slopes else 0.0, rotation)
+
+
+def signature_score(name: str, ev: Evidence) -> tuple[float, str, dict]:
+    """How well effect *name*'s signature matches the evidence, in [0, 1], why in words, and the starting values the
+    signature suggests for its fit."""
+    loc = ev.location
+    worst = max(loc, key=loc.get) if loc else ""
+    f = ev.peak_hz[0]
+    guess: dict = {}
+    reasons: list[str] = []
+    score = 0.5
+    if name == "carbody_bending":
+        mid, ends = loc.get("carbody mid vertical", 0.0), loc.get("carbody ends vertical", 0.0)
+        in_band = 5.0 <= f <= 25.0
+        score = 0.2 + 0.4 * in_band + 0.3 * (mid > ends) + (0.1 if ev.moves_with_speed is False else
+                                                           -0.3 if ev.moves_with_speed else 0.0)
+        reasons.append(f"the residual peaks at {f:.1f} Hz" + (" (in the range of a first bending mode)" if in_band
+                                                              else ", outside 5-25 Hz"))
+        reasons.append("strongest at mid-floor" if mid > ends else "not strongest at mid-floor")
+        if ev.moves_with_speed is not None:
+            reasons.append("its peak moves with speed" if ev.moves_with_speed else "its peak stays at one "
+                                                                                  "frequency at both speeds")
+        if in_band:
+            guess["frequency"] = f
+    elif name == "wheel_out_of_roundness":
+        n = f / ev.rotation_hz[0]
+        harmonic = round(n) >= 1 and abs(n - round(n)) < 0.2
+        on_axle = worst in ("axle box", "bogie frame")
+        score = 0.1 + 0.35 * harmonic + 0.35 * on_axle + (0.2 if ev.moves_with_speed else
+                                                         -0.3 if ev.moves_with_speed is False else 0.0)
+        reasons.append(f"the residual peaks at {f:.1f} Hz = {n:.2f} times the wheel's rotation "
+                       f"({ev.rotation_hz[0]:.2f} Hz)")
+        reasons.append(f"the largest error is on the {worst}")
+        if ev.moves_with_speed is not None:
+            reasons.append("the peak moves with speed" if ev.moves_with_speed else "the peak does not move with speed")
+        guess["order"] = int(max(1, round(n)))
+    elif name == "air_spring_flow":
+        score = 0.2 + 0.6 * min(1.0, ev.low_frequency_share / 0.4) + 0.2 * worst.startswith("carbody")
+        reasons.append(f"{100 * ev.low_frequency_share:.0f} % of the squared error lies below 3 Hz")
+    elif name == "damper_blowoff":
+        score = 0.3 + 0.4 * min(1.0, max(0.0, ev.amplitude_slope) / 0.3) + 0.1 * worst.startswith("carbody")
+        reasons.append(f"the measured/simulated rms ratio changes with the amplitude at slope "
+                       f"{ev.amplitude_slope:+.2f}")
+    elif name == "lateral_buffer":
+        score = 0.1 + 0.5 * min(1.0, ev.lateral_share / 0.5) + 0.4 * min(1.0, max(0.0, ev.kurtosis_excess) / 1.0)
+        reasons.append(f"{100 * ev.lateral_share:.0f} % of the squared error is lateral; the measured lateral "
+                       f"kurtosis exceeds the model's by {ev.kurtosis_excess:+.2f}")
+    elif name == "suspension_friction":
+        score = 0.3 + 0.4 * min(1.0, max(0.0, -ev.amplitude_slope) / 0.3) + 0.1 * worst.startswith("carbody")
+        reasons.append(f"the measured/simulated rms ratio changes with the amplitude at slope "
+                       f"{ev.amplitude_slope:+.2f} (friction: worse at small amplitude)")
+    return float(np.clip(score, 0.0, 1.0)), "; ".join(reasons), guess
+
+
+# --------------------------------------------------------------------------------------------------------- fits
+
+@dataclass
+class Candidate:
+    name: str
+    title: str
+    present: dict | None             # what the baseline model already held
+    signature: float
+    signature_reason: str
+    values: dict = field(default_factory=dict)   # fitted
+    rss: float = math.nan
+    evaluations: int = 0
+    failed: int = 0
+    error_ratio: float = math.nan
+    delta_aic: float = math.nan
+    delta_bic: float = math.nan
+    cv_ratio: float = math.nan
+    cv_blocks_better: int = 0
+    evidence: float = math.nan       # the ranking score: -delta_bic/2 + ln(signature)
+    explains: bool = False
+    why_not: list[str] = field(default_factory=list)
+
+
+def _to_x(p, value: float) -> float:
+    if p.log:
+        return (math.log(value) - math.log(p.low)) / (math.log(p.high) - math.log(p.low))
+    return (value - p.low) / (p.high - p.low)
+
+
+def _from_x(p, x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    if p.log:
+        return math.exp(math.log(p.low) + x * (math.log(p.high) - math.log(p.low)))
+    return p.low + x * (p.high - p.low)
+
+
+def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, max_evaluations: int) -> dict:
+    """Fit effect *name*'s parameters to the target from *start*: integers by trying their neighbours, then a coarse
+    scan of the first continuous parameter, then bounded least squares. Every evaluation is kept (for the
+    cross-validation)."""
+    from scipy.optimize import least_squares
+
+    from .master import SimulationError
+
+    e = effect(name)
+    fixed = {k: v for k, v in start.items() if k not in e.fitted}
+    integers = [p for p in e.parameters if p.name in e.fitted and p.integer]
+    continuous = [p for p in e.parameters if p.name in e.fitted and not p.integer]
+    log: list[tuple[dict, np.ndarray, np.ndarray]] = []
+    failed = 0
+
+    def evaluate(values: dict):
+        nonlocal failed
+        for old, whole, blocks in log:
+            if old == values:
+                return whole, blocks
+        try:
+            whole, blocks = residual_cells(with_effects(scenario, {name: {**fixed, **values}}), target)
+        except (SimulationError, ValueError):
+            failed += 1
+            n = len(log[0][1]) if log else 1
+            whole, blocks = np.full(n, 30.0), np.full((target.blocks, n), 30.0)
+        log.append((dict(values), whole, blocks))
+        return whole, blocks
+
+    values = {p.name: start[p.name] for p in e.parameters if p.name in e.fitted}
+    for p in integers:  # the order of a harmonic: the signature's guess and its neighbours
+        best = None
+        for n in sorted({int(values[p.name]) + d for d in (-1, 0, 1)} & set(range(int(p.low), int(p.high) + 1))):
+            rss = float(np.sum(evaluate({**values, p.name: n})[0] ** 2))
+            if best is None or rss < best[0]:
+                best = (rss, n)
+        values[p.name] = best[1]
+    if continuous:
+        first = continuous[0]
+        xs = [_to_x(first, values[first.name])] + list(np.linspace(0.05, 0.95, SCAN_POINTS))
+        best = None
+        for x in xs:
+            trial = {**values, first.name: _from_x(first, x)}
+            rss = float(np.sum(evaluate(trial)[0] ** 2))
+            if best is None or rss < best[0]:
+                best = (rss, trial)
+        values = best[1]
+        x0 = np.array([min(max(_to_x(p, values[p.name]), 0.0), 1.0) for p in continuous])
+
+        def residual(x):
+            return evaluate({**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, x)}})[0]
+
+        budget = max(4, max_evaluations - len(log))
+        result = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=0.03, max_nfev=budget, x_scale=0.2)
+        values = {**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, result.x)}}
+        evaluate(values)
+    best_values, best_whole, _ = min(log, key=lambda item: float(np.sum(item[1] ** 2)))
+    return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best_whole ** 2)),
+            "log": [(v, float(np.sum(w ** 2)), (b ** 2).sum(axis=1).tolist()) for v, w, b in log],
+            "failed": failed}
+
+
+def _fit_job(job):
+    name, scenario, target, start, budget = job
+    return fit_candidate(name, scenario, target, start, budget)
+
+
+def _cross_validation(log: list, baseline_blocks: list[float]) -> tuple[float, int]:
+    """Blocked cross-validation over the evaluations a fit made: for each held-out block, the evaluated parameter
+    set best on the other blocks, scored on the held-out one. Returns the held-out RSS over the baseline's, and in
+    how many blocks the candidate did better."""
+    blocks = len(baseline_blocks)
+    held, better = 0.0, 0
+    for b in range(blocks):
+        train = [sum(r[:b] + r[b + 1:]) for _, _, r in log]
+        k = int(np.argmin(train))
+        held += log[k][2][b]
+        better += log[k][2][b] < baseline_blocks[b]
+    return held / max(sum(baseline_blocks), 1e-300), better
+
+
+def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str | Path, workers: int = 2,
+                      candidates: list[str] | None = None, show_progress: bool = True,
+                      max_evaluations: int = FIT_EVALUATIONS + SCAN_POINTS + 4) -> dict:
+    """``railcosim diagnose``: rank the catalogue's effects as explanations of what the model misses in the records."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    from tqdm import tqdm
+
+    from .results import ResultFolder, recover, write_json, write_text
+
+    out_dir = Path(out_dir)
+    for note in recover(out_dir):
+        print(f"railcosim: {note}", file=sys.stderr)
+    sensor_map, measurements = load_measurements(scenario, paths)
+    baseline = run_comparisons(scenario, sensor_map, measurements)
+    target = _target(sensor_map, measurements, baseline)
+    target.speeds = [record_speed(scenario, m) for m in measurements]
+    base_whole, base_blocks = residual_cells(scenario, target)
+    rss0 = float(np.sum(base_whole ** 2))
+    n_cells = base_whole.size
+    base_block_rss = (base_blocks ** 2).sum(axis=1).tolist()
+    ev = signatures(scenario, sensor_map, baseline)
+
+    names = candidates or list(CATALOGUE)
+    cands: dict[str, Candidate] = {}
+    jobs = []
+    for name in names:
+        e = effect(name)
+        present = present_values(name, scenario.data)
+        score, reason, guess = signature_score(name, ev)
+        cands[name] = Candidate(name, e.title, present, score, reason)
+        start = {**e.defaults(), **(present or {}), **guess}
+        jobs.append((name, scenario, target, start, max_evaluations))
+    results = []
+    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool, \
+            tqdm(total=len(jobs), desc="refit", unit="effect", disable=not show_progress, leave=False) as bar:
+        futures = [pool.submit(_fit_job, job) for job in jobs]
+        for fut in as_completed(futures):
+            results.append(fut.result())
+            bar.update(1)
+    k_of = {name: len(effect(name).fitted) for name in names}
+    for r in results:
+        c = cands[r["name"]]
+        k = k_of[c.name]
+        c.values, c.rss, c.evaluations, c.failed = r["values"], r["rss"], len(r["log"]), r["failed"]
+        c.error_ratio = math.sqrt(c.rss / rss0) if rss0 > 0 else 1.0
+        c.delta_aic = n_cells * math.log(max(c.rss, 1e-300) / rss0) + 2 * k
+        c.delta_bic = n_cells * math.log(max(c.rss, 1e-300) / rss0) + k * math.log(n_cells)
+        c.cv_ratio, c.cv_blocks_better = _cross_validation(r["log"], base_block_rss)
+        c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
+        checks = [(c.error_ratio <= CLAIM["error_ratio"], f"the error falls only to {c.error_ratio:.2f} of the "
+                                                          f"baseline (a claim needs {CLAIM['error_ratio']})"),
+                  (c.delta_bic <= CLAIM["delta_bic"], f"BIC changes by {c.delta_bic:+.1f} (a claim needs "
+                                                      f"{CLAIM['delta_bic']:+.0f} or less)"),
+                  (c.cv_ratio <= CLAIM["cv_ratio"], f"held out, the error is {c.cv_ratio:.2f} of the baseline's "
+                                                    f"(a claim needs {CLAIM['cv_ratio']})"),
+                  (c.cv_blocks_better == target.blocks, f"better in {c.cv_blocks_better} of {target.blocks} held-out "
+                                                        "blocks"),
+                  (c.signature >= CLAIM["signature"], f"its signature speaks against it ({c.signature:.2f})")]
+        c.why_not = [text for ok, text in checks if not ok]
+        c.explains = not c.why_not
+    ranking = sorted(cands.values(), key=lambda c: -c.evidence)
+    top = ranking[0]
+    claimed = top if top.explains else None
+    verdict = _verdict(claimed, ranking, ev, rss0, n_cells)
+    summary = {
+        "scenario": str(scenario.path), "measurements": [str(p) for p in paths],
+        "overall_error_db": math.sqrt(rss0 / n_cells), "cells": n_cells, "blocks": target.blocks,
+        "claimed": claimed.name if claimed else None,
+        "claimed_values": claimed.values if claimed else None,
+        "claimed_error_db": math.sqrt(claimed.rss / n_cells) if claimed else None,
+        "verdict": verdict, "claim_rule": CLAIM,
+        "evidence": {k: v for k, v in ev.__dict__.items()},
+        "ranking": [{k: v for k, v in c.__dict__.items()} for c in ranking],
+        "baseline": comparison_summary(scenario, baseline, brief=True),
+    }
+    with ResultFolder(out_dir, quiet=True) as folder:
+        files = ["report.html"]
+        if claimed:
+            line = _effect_line(claimed)
+            summary["add_line"] = line
+            extends = Path(scenario.path).resolve()
+            write_text(folder / f"with_{claimed.name}.toml",
+                       f'title = "{scenario.get("title", extends.stem)}, with {claimed.title} (diagnosed)"\n'
+                       f'extends = "{extends}"\n\n[effects]\n{line}\n')
+            files.append(f"with_{claimed.name}.toml")
+        summary["files"] = files
+        write_text(folder / "report.html", _report(summary, ranking))
+        write_json(folder / "summary.json", summary)
+    return summary
+
+
+def _fmt_values(name: str, values: dict) -> str:
+    e = effect(name)
+    parts = []
+    for k, v in values.items():
+        p = e.parameter(k)
+        parts.append(f"{k} = {int(v)}" if p.integer else f"{k} = {v:.4g}" if p.unit == "1" else
+                     f"{k} = {v:.4g} {p.unit}")
+    return ", ".join(parts)
+
+
+def _effect_line(c: Candidate) -> str:
+    e = effect(c.name)
+    parts = []
+    for k, v in c.values.items():
+        p = e.parameter(k)
+        parts.append(f"{k} = {int(v)}" if p.integer else f'{k} = {v:.5g}' if p.unit == "1" else
+                     f'{k} = "{v:.5g} {p.unit}"')
+    return f"{c.name} = {{ {', '.join(parts)} }}"
+
+
+def _verdict(claimed: Candidate | None, ranking: list[Candidate], ev: Evidence, rss0: float, n: int) -> str:
+    base = math.sqrt(rss0 / n)
+    if claimed is None:
+        top = ranking[0]
+        return (f"No candidate explains the residual (overall error {base:.2f} dB). The best, {top.title}, is not "
+                f"claimed: " + "; ".join(top.why_not) + ". What is left may be noise, parameters a little off, or "
+                "an effect the catalogue does not hold.")
+    c = claimed
+    words = [f"The model lacks {c.title}" + (" (or has it with the wrong values)" if c.present else "") + "."]
+    words.append(f"Signature: {c.signature_reason}.")
+    words.append(f"Refit: with {_fmt_values(c.name, c.values)} the overall error falls from {base:.2f} dB to "
+                 f"{base * c.error_ratio:.2f} dB ({c.error_ratio:.2f} of it); BIC {c.delta_bic:+.1f}, AIC "
+                 f"{c.delta_aic:+.1f} for its {len(effect(c.name).fitted)} parameters; held-out blocks: "
+                 f"{c.cv_ratio:.2f} of the baseline's error, better in all {c.cv_blocks_better}.")
+    others = [o for o in ranking if o is not c][:2]
+    if others:
+        words.append("Next: " + "; ".join(f"{o.title} (error {o.error_ratio:.2f}, BIC {o.delta_bic:+.1f})"
+                                          for o in others) + ".")
+    return " ".join(words)
+
+
+def _report(summary: dict, ranking: list[Candidate]) -> str:
+    import html
+
+    from .compare_report import page
+
+    rows = "".join(
+        f"<tr><td>{html.escape(c.title)}</td><td>{c.signature:.2f}</td><td>{c.error_ratio:.2f}</td>"
+        f"<td>{c.delta_aic:+.1f}</td><td>{c.delta_bic:+.1f}</td><td>{c.cv_ratio:.2f} ({c.cv_blocks_better}/"
+        f"{summary['blocks']})</td><td>{html.escape(_fmt_values(c.name, c.values))}</td>"
+        f"<td>{'<b>yes</b>' if c.explains else 'no'}</td></tr>" for c in ranking)
+    reasons = "".join(f"<li><b>{html.escape(c.title)}</b>: {html.escape(c.signature_reason)}"
+                      + (f"<br>not claimed: {html.escape('; '.join(c.why_not))}" if c.why_not else "") + "</li>"
+                      for c in ranking)
+    add = ""
+    if summary.get("add_line"):
+        add = (f"<h2>Add it</h2><p>One line in the scenario's <code>[effects]</code> table (written as "
+               f"<code>with_{summary['claimed']}.toml</code> here):</p><pre>{html.escape(summary['add_line'])}</pre>"
+               f"<p>then <code>railcosim compare</code> with it shows the model before and after side by side.</p>")
+    body = (f"<p>{html.escape(summary['verdict'])}</p>{add}<h2>Candidates, by evidence</h2>"
+            "<table><tr><th>effect</th><th>signature</th><th>error ratio</th><th>dAIC</th><th>dBIC</th>"
+            f"<th>held-out ratio</th><th>fitted</th><th>explains</th></tr>{rows}</table>"
+            f"<h2>Signatures</h2><ul>{reasons}</ul><p>Claim rule: {html.escape(str(summary['claim_rule']))}; "
+            f"{summary['cells']} cells, {summary['blocks']} blocks.</p>")
+    return page("Diagnosis: which effect is missing", body)

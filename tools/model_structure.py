@@ -1,0 +1,54 @@
+"""Rewrite the ModelStructure of a modelDescription from its variables, after variables were added or moved.
+
+    python tools/model_structure.py modelDescription/Carbody.xml [--check]
+
+Outputs: every output, in order. Derivatives: every variable with a ``derivative`` attribute. InitialUnknowns: the
+outputs, the derivatives and the calculated parameters (all of them depend on the parameters and the inputs). The
+indices are the 1-based positions in ModelVariables, so the structure must follow any insertion.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from lxml import etree
+
+
+def structure(root: etree._Element) -> etree._Element:
+    variables = root.find("ModelVariables").findall("ScalarVariable")
+    outputs = [i for i, v in enumerate(variables, 1) if v.get("causality") == "output"]
+    derivatives = [i for i, v in enumerate(variables, 1) if v[0].get("derivative") is not None]
+    calculated = [i for i, v in enumerate(variables, 1) if v.get("causality") == "calculatedParameter"]
+    ms = etree.Element("ModelStructure")
+    for tag, indices in (("Outputs", outputs), ("Derivatives", derivatives),
+                         ("InitialUnknowns", sorted(set(outputs) | set(derivatives) | set(calculated)))):
+        if indices:
+            group = etree.SubElement(ms, tag)
+            for i in indices:
+                etree.SubElement(group, "Unknown", index=str(i))
+    return ms
+
+
+def _indices(ms: etree._Element) -> list:
+    return [(group.tag, [u.get("index") for u in group]) for group in ms]
+
+
+def main(argv: list[str]) -> int:
+    path, check = Path(argv[0]), "--check" in argv
+    tree = etree.parse(str(path))
+    root = tree.getroot()
+    old = root.find("ModelStructure")
+    new = structure(root)
+    if check:
+        same = _indices(old) == _indices(new)
+        print(f"{path}: {'up to date' if same else 'differs'}")
+        return 0 if same else 1
+    root.replace(old, new)
+    etree.indent(tree, space="  ")
+    tree.write(str(path), xml_declaration=True, encoding="UTF-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
