@@ -283,7 +283,7 @@
     <ScalarVariable name="integrator.stepSize" valueReference="216" description="Step of the fixed-step RK4 integrator inside fmi2DoStep (the rigid modes are below 10 Hz; with the bending mode w h must stay below 1)" causality="parameter" variability="fixed">
       <Real min="1e-07" max="0.01" unit="s" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="bending.frequency" valueReference="219" description="Natural frequency of the first vertical bending mode of the carbody; 0: a rigid carbody (no bending state is integrated)" causality="parameter" variability="fixed">
+    <ScalarVariable name="bending.frequency" valueReference="219" description="Natural frequency of the first vertical bending mode of the carbody; 0: a rigid carbody (the bending state stays at 0)" causality="parameter" variability="fixed">
       <Real unit="Hz" start="0.0" min="0.0" max="40.0"/>
     </ScalarVariable>
     <ScalarVariable name="bending.damping" valueReference="218" description="Damping ratio of the first vertical bending mode" causality="parameter" variability="fixed">

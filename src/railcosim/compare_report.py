@@ -68,7 +68,7 @@ def plot_error_map(comparisons: list, path: Path, title: str) -> Path:
             if abs(e[i, j]) >= 3:
                 ax.text(j, i, f"{e[i, j]:.0f}", ha="center", va="center", fontsize=6)
     ax.set_xlabel("one-third-octave band centre (Hz)")
-    fig.colorbar(im, ax=ax, label="band level error, simulated over measured (dB)")
+    fig.colorbar(im, ax=ax, label="E_b: simulated over measured (dB)")
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)

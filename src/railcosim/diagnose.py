@@ -160,15 +160,41 @@ def signatures(scenario: Scenario, sensor_map, comparisons) -> Evidence:
                         slopes.append(float(np.polyfit(a, r, 1)[0]))
         peaks.append(best[1])
         channels.append(best[2])
-    moves = None
-    if len(speeds) >= 2 and max(speeds) / min(speeds) > 1.15:
-        i, j = int(np.argmax(speeds)), int(np.argmin(speeds))
-        ratio_f = peaks[i] / peaks[j]
-        ratio_v = speeds[i] / speeds[j]
-        moves = abs(math.log(ratio_f / ratio_v)) < abs(math.log(ratio_f))
+    moves = _moves_with_speed(comparisons, peaks, speeds)
     return Evidence(peaks, channels, speeds, moves, {g: float(np.sqrt(np.mean(v))) for g, v in groups.items()},
                     low / total if total else 0.0, lateral / total if total else 0.0,
                     float(np.mean(kurt)) if kurt else 0.0, float(np.mean(slopes)) if slopes else 0.0, rotation)
+
+
+def _excess(comparison) -> tuple[np.ndarray, np.ndarray]:
+    """Where the measured spectrum exceeds the model's, line by line (log10 of the ratio, the most over the
+    channels)."""
+    fs = comparison.measurement.fs
+    rows = []
+    for name in comparison.metrics:
+        f, pm = _psd(comparison.measurement.channels[name], fs)
+        _, ps = _psd(comparison.simulated[name], fs)
+        eps = 1e-3 * pm.max()
+        rows.append(np.log10((pm + eps) / (ps + eps)))
+    return f, np.max(rows, axis=0)
+
+
+def _moves_with_speed(comparisons, peaks: list[float], speeds: list[float]) -> bool | None:
+    """Order tracking: the fastest record's residual peak, looked for in the slowest record where it would be if
+    fixed in frequency and where it would be if it moved with speed. None with one speed, or speeds too close."""
+    if len(speeds) < 2 or max(speeds) / min(speeds) < 1.15:
+        return None
+    fast, slow = int(np.argmax(speeds)), int(np.argmin(speeds))
+    f, x = _excess(comparisons[slow])
+
+    def around(f0: float) -> float:
+        near = (f >= f0 * 0.97 - 0.1) & (f <= f0 * 1.03 + 0.1)
+        return float(x[near].max()) if near.any() else 0.0
+
+    fixed, moving = around(peaks[fast]), around(peaks[fast] * speeds[slow] / speeds[fast])
+    if max(fixed, moving) < 0.1:  # neither place shows more than 1 dB of excess
+        return None
+    return moving > fixed
 
 
 def signature_score(name: str, ev: Evidence) -> tuple[float, str, dict]:
@@ -176,7 +202,8 @@ def signature_score(name: str, ev: Evidence) -> tuple[float, str, dict]:
     signature suggests for its fit."""
     loc = ev.location
     worst = max(loc, key=loc.get) if loc else ""
-    f = ev.peak_hz[0]
+    fastest = int(np.argmax(ev.speeds))
+    f = ev.peak_hz[fastest]
     guess: dict = {}
     reasons: list[str] = []
     score = 0.5
@@ -194,13 +221,13 @@ def signature_score(name: str, ev: Evidence) -> tuple[float, str, dict]:
         if in_band:
             guess["frequency"] = f
     elif name == "wheel_out_of_roundness":
-        n = f / ev.rotation_hz[0]
+        n = f / ev.rotation_hz[fastest]
         harmonic = round(n) >= 1 and abs(n - round(n)) < 0.2
         on_axle = worst in ("axle box", "bogie frame")
         score = 0.1 + 0.35 * harmonic + 0.35 * on_axle + (0.2 if ev.moves_with_speed else
                                                          -0.3 if ev.moves_with_speed is False else 0.0)
         reasons.append(f"the residual peaks at {f:.1f} Hz = {n:.2f} times the wheel's rotation "
-                       f"({ev.rotation_hz[0]:.2f} Hz)")
+                       f"({ev.rotation_hz[fastest]:.2f} Hz)")
         reasons.append(f"the largest error is on the {worst}")
         if ev.moves_with_speed is not None:
             reasons.append("the peak moves with speed" if ev.moves_with_speed else "the peak does not move with speed")
@@ -266,6 +293,7 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     from scipy.optimize import least_squares
 
     from .master import SimulationError
+    from .units import UnitError
 
     e = effect(name)
     fixed = {k: v for k, v in start.items() if k not in e.fitted}
@@ -281,7 +309,7 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
                 return whole, blocks
         try:
             whole, blocks = residual_cells(with_effects(scenario, {name: {**fixed, **values}}), target)
-        except (SimulationError, ValueError):
+        except (SimulationError, UnitError, ValueError):  # a set the units refuse, or a run that diverged
             failed += 1
             n = len(log[0][1]) if log else 1
             whole, blocks = np.full(n, 30.0), np.full((target.blocks, n), 30.0)
@@ -419,13 +447,21 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     with ResultFolder(out_dir, quiet=True) as folder:
         files = ["report.html"]
         if claimed:
+            import os
+
             line = _effect_line(claimed)
             summary["add_line"] = line
-            extends = Path(scenario.path).resolve()
+            # relative to where the file will be, so that the two move together with the project
+            extends = os.path.relpath(Path(scenario.path).resolve(), out_dir.resolve())
             write_text(folder / f"with_{claimed.name}.toml",
-                       f'title = "{scenario.get("title", extends.stem)}, with {claimed.title} (diagnosed)"\n'
-                       f'extends = "{extends}"\n\n[effects]\n{line}\n')
+                       f'title = "{scenario.get("title", Path(scenario.path).stem)}, with {claimed.title} '
+                       f'(diagnosed)"\nextends = "{extends}"\n\n[effects]\n{line}\n')
             files.append(f"with_{claimed.name}.toml")
+        from .compare_report import plot_error_map
+
+        plot_error_map(baseline, folder / "error_map.png", "Band level error of the model as it is")
+        _plot_candidates(ranking, folder / "candidates.png")
+        files += ["error_map.png", "candidates.png"]
         summary["files"] = files
         write_text(folder / "report.html", _report(summary, ranking))
         write_json(folder / "summary.json", summary)
@@ -443,9 +479,12 @@ def _fmt_values(name: str, values: dict) -> str:
 
 
 def _effect_line(c: Candidate) -> str:
+    """The scenario line that adds the candidate with its fitted values (the others keep the model's)."""
     e = effect(c.name)
     parts = []
     for k, v in c.values.items():
+        if k not in e.fitted:
+            continue
         p = e.parameter(k)
         parts.append(f"{k} = {int(v)}" if p.integer else f'{k} = {v:.5g}' if p.unit == "1" else
                      f'{k} = "{v:.5g} {p.unit}"')
@@ -462,7 +501,8 @@ def _verdict(claimed: Candidate | None, ranking: list[Candidate], ev: Evidence, 
     c = claimed
     words = [f"The model lacks {c.title}" + (" (or has it with the wrong values)" if c.present else "") + "."]
     words.append(f"Signature: {c.signature_reason}.")
-    words.append(f"Refit: with {_fmt_values(c.name, c.values)} the overall error falls from {base:.2f} dB to "
+    fitted = {k: v for k, v in c.values.items() if k in effect(c.name).fitted}
+    words.append(f"Refit: with {_fmt_values(c.name, fitted)} the overall error falls from {base:.2f} dB to "
                  f"{base * c.error_ratio:.2f} dB ({c.error_ratio:.2f} of it); BIC {c.delta_bic:+.1f}, AIC "
                  f"{c.delta_aic:+.1f} for its {len(effect(c.name).fitted)} parameters; held-out blocks: "
                  f"{c.cv_ratio:.2f} of the baseline's error, better in all {c.cv_blocks_better}.")
@@ -471,6 +511,26 @@ def _verdict(claimed: Candidate | None, ranking: list[Candidate], ev: Evidence, 
         words.append("Next: " + "; ".join(f"{o.title} (error {o.error_ratio:.2f}, BIC {o.delta_bic:+.1f})"
                                           for o in others) + ".")
     return " ".join(words)
+
+
+def _plot_candidates(ranking: list[Candidate], path: Path) -> Path:
+    from .comfort import _pyplot
+
+    plt = _pyplot()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 0.6 + 0.45 * len(ranking)), sharey=True)
+    labels = [c.title for c in ranking][::-1]
+    colors = ["tab:green" if c.explains else "tab:gray" for c in ranking][::-1]
+    a.barh(labels, [c.error_ratio for c in ranking][::-1], color=colors)
+    a.axvline(CLAIM["error_ratio"], color="k", ls="--", lw=0.8)
+    a.set_xlabel("overall error with the effect fitted / without")
+    b.barh(labels, [c.delta_bic for c in ranking][::-1], color=colors)
+    b.axvline(CLAIM["delta_bic"], color="k", ls="--", lw=0.8)
+    b.set_xlabel("BIC change")
+    fig.suptitle("Candidates (green: explains the residual; dashed: what a claim needs)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 def _report(summary: dict, ranking: list[Candidate]) -> str:
@@ -494,6 +554,9 @@ def _report(summary: dict, ranking: list[Candidate]) -> str:
     body = (f"<p>{html.escape(summary['verdict'])}</p>{add}<h2>Candidates, by evidence</h2>"
             "<table><tr><th>effect</th><th>signature</th><th>error ratio</th><th>dAIC</th><th>dBIC</th>"
             f"<th>held-out ratio</th><th>fitted</th><th>explains</th></tr>{rows}</table>"
-            f"<h2>Signatures</h2><ul>{reasons}</ul><p>Claim rule: {html.escape(str(summary['claim_rule']))}; "
+            '<p><img src="candidates.png" style="max-width:1000px"></p>'
+            f"<h2>Signatures</h2><ul>{reasons}</ul>"
+            '<p>Where the model as it is fails:</p><p><img src="error_map.png" style="max-width:1000px"></p>'
+            f"<p>Claim rule: {html.escape(str(summary['claim_rule']))}; "
             f"{summary['cells']} cells, {summary['blocks']} blocks.</p>")
     return page("Diagnosis: which effect is missing", body)

@@ -130,7 +130,9 @@ def _roundness_present(tables: dict) -> dict | None:
     a = float(_table(tables, "track_contact", "outOfRound.amplitude", "TrackContact"))
     if a <= 0:
         return None
-    return {"order": int(_table(tables, "track_contact", "outOfRound.order", "TrackContact")), "amplitude": a}
+    return {"order": int(_table(tables, "track_contact", "outOfRound.order", "TrackContact")), "amplitude": a,
+            "phase_1": float(_table(tables, "track_contact", "outOfRound.phase[1]", "TrackContact")),
+            "phase_2": float(_table(tables, "track_contact", "outOfRound.phase[2]", "TrackContact"))}
 
 
 def _buffer_units(v: dict, tables: dict) -> dict:
@@ -186,8 +188,10 @@ CATALOGUE: dict[str, Effect] = {e.name: e for e in (
                       integer=True),
             Parameter("amplitude", "m", 5e-6, 2e-3, 1e-4, "amplitude of the radius variation"),
             Parameter("phase_1", "rad", -math.pi, math.pi, 0.0, "phase of the left wheel", log=False),
-            Parameter("phase_2", "rad", -math.pi, math.pi, 0.0, "phase of the right wheel", log=False)),
-           ("order", "amplitude"), _roundness_units, _roundness_present),
+            # the spectra see only the right wheel's phase against the left one's (in phase: bounce; against:
+            # roll), so that one is fitted, from a start that has both
+            Parameter("phase_2", "rad", -math.pi, math.pi, math.pi / 2, "phase of the right wheel", log=False)),
+           ("order", "amplitude", "phase_2"), _roundness_units, _roundness_present),
     Effect("lateral_buffer", "lateral buffer contact", "Bogie",
            "The carbody meets the lateral buffers on the bogie once the lateral play (the gap) is used up.",
            "lateral only: a spiky residual with a high kurtosis, when the relative displacement exceeds the gap",
@@ -240,7 +244,7 @@ def _checked(scenario, name: str, given: Any) -> dict:
         if key not in names:
             close = difflib.get_close_matches(key, names, n=1)
             hint = f"did you mean '{close[0]}'?" if close else "its parameters are " + ", ".join(names)
-            raise scenario.error(f"{where}.{key}", f"{name} has no parameter '{key}'; {hint}")
+            raise scenario.error(where, f"{name} has no parameter '{key}'; {hint}")
         p = e.parameter(key)
         if isinstance(value, str):
             from .quantities import QuantityError, to_si
@@ -248,13 +252,13 @@ def _checked(scenario, name: str, given: Any) -> dict:
             try:
                 value = to_si(value, p.unit)
             except QuantityError as err:
-                raise scenario.error(f"{where}.{key}", f"{key} is in {p.unit}: {err}") from None
+                raise scenario.error(where, f"{key} is in {p.unit}: {err}") from None
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise scenario.error(f"{where}.{key}", f"expected a number ({p.unit}), got {value!r}")
+            raise scenario.error(where, f"expected a number ({p.unit}), got {value!r}")
         if p.integer and value != int(value):
-            raise scenario.error(f"{where}.{key}", f"{key} is a whole number, got {value!r}")
+            raise scenario.error(where, f"{key} is a whole number, got {value!r}")
         if not p.low <= value <= p.high:
-            raise scenario.error(f"{where}.{key}", f"{key} = {value:g} {p.unit} is outside the range "
+            raise scenario.error(where, f"{key} = {value:g} {p.unit} is outside the range "
                                                    f"[{p.low:g}, {p.high:g}] {p.unit} this effect takes")
         values[key] = int(value) if p.integer else float(value)
     return values
@@ -269,11 +273,18 @@ def apply_effects(scenario) -> None:
             target = scenario.data.setdefault(table, {})
             for var, value in entries.items():
                 own = target.get(var)
-                if own is not None and f"{table}.{var}" in scenario.origins and not _same(own, value):
+                # the same file setting both is a contradiction; a base it extends is overridden by the effect
+                if own is not None and _origin_file(scenario, f"{table}.{var}") == \
+                        _origin_file(scenario, f"effects.{name}") and not _same(own, value):
                     raise scenario.error(f"effects.{name}", f"sets {table}.\"{var}\" = {value!r}, which the "
                                                             f"scenario sets to {own!r} at {scenario.where(f'{table}.{var}')}")
                 target[var] = value
                 scenario.origins.setdefault(f"{table}.{var}", scenario.origins.get(f"effects.{name}", "--set"))
+
+
+def _origin_file(scenario, dotted: str):
+    origin = scenario.origins.get(dotted)
+    return origin if origin == "--set" or origin is None else str(origin[0])
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -297,3 +308,16 @@ def with_effects(scenario, effects: dict[str, dict], without: bool = False):
         for table, entries in unit_values(name, values, data).items():
             data.setdefault(table, {}).update(entries)
     return Scenario(path=scenario.path, data=data, text=scenario.text, origins=origins)
+
+
+def effects_markdown() -> str:
+    """The catalogue as Markdown tables (docs/effects.md holds this text; tests/test_effects.py checks it)."""
+    out = []
+    for e in CATALOGUE.values():
+        out.append(f"### `{e.name}`: {e.title}\n\n{e.description} Unit: {e.unit}. Signature: {e.signature}.\n")
+        out.append("| parameter | unit | range | fitted | what it is |\n|---|---|---|---|---|")
+        for p in e.parameters:
+            out.append(f"| `{p.name}` | {p.unit} | {p.low:g} .. {p.high:g} | {'yes' if p.name in e.fitted else 'no'} "
+                       f"| {p.description} |")
+        out.append("")
+    return "\n".join(out)

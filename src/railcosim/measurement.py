@@ -12,10 +12,8 @@ from __future__ import annotations
 
 import csv
 import difflib
-import os
 import re
 import sys
-import tempfile
 import warnings
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -509,13 +507,12 @@ def write_measurement_csv(path, time, channels: dict[str, np.ndarray], units: di
     for name, values in zip(header, data):
         if values.shape != time.shape:
             raise ValueError(f"{path}: {name} has {values.shape} samples, time {time.shape}")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(",".join(header) + "\n")
-            np.savetxt(fh, np.column_stack(data), fmt="%.9g", delimiter=",")
-        os.replace(tmp, path)  # a reader never sees half a file
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    import io
+
+    from .results import write_text
+
+    text = io.StringIO()
+    text.write(",".join(header) + "\n")
+    np.savetxt(text, np.column_stack(data), fmt="%.9g", delimiter=",")
+    write_text(path, text.getvalue())  # atomically: a reader never sees half a file
     return path

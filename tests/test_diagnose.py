@@ -1,0 +1,87 @@
+"""The diagnosis on synthetic measurements: a truth model with one hidden effect (parameters the diagnosis is not
+told), sensor noise, an unknown start and small mismatches in other parameters. The hidden effect must be ranked
+first, and adding it with the fitted parameters must halve the overall error and bring Wz within 3 % of the
+measured value. A control case without an effect must claim none."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from railcosim.cli import main
+from railcosim.paths import scenarios_dir
+from railcosim.scenario import load_scenario
+from railcosim.synthetic import synthesize
+
+MAP = scenarios_dir() / "measured-80kmh.toml"
+# small mismatches of the truth against the model: a carbody 3 % heavier, a primary 4 % softer
+MISMATCH = '[carbody]\nmass = 34136.0\n[bogie]\n"primary.kz" = 655459.0\n'
+LINEAR_DAMPERS = ('[bogie]\n"secondaryDamper.a2" = 61375.0\n"secondaryDamper.a3" = 61375.0\n'
+                  '"secondaryDamper.b2" = 0.0\n"secondaryDamper.b3" = 0.0\n')
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def _case(tmp_path: Path, baseline_tables: str, effect_line: str, speeds=(80.0,), seed: int = 3):
+    """The model (the map's scenario with *baseline_tables*) and records of its truth (the model, the mismatches
+    and the hidden effect) at *speeds* (km/h)."""
+    model = _write(tmp_path / "model.toml", f'extends = "{MAP}"\n{baseline_tables}')
+    truth = _write(tmp_path / "truth.toml", f'extends = "{model}"\n{effect_line}\n{MISMATCH}')
+    records = []
+    for k, v in enumerate(speeds):
+        records.append(synthesize(load_scenario(truth, [f"simulation.speed_kmh={v}"]),
+                                  tmp_path / f"record_{v:g}kmh.csv", seed=seed + k))
+    return model, records
+
+
+def _diagnose(model: Path, records: list[Path], out: Path, capsys) -> dict:
+    assert main(["diagnose", str(model), *map(str, records), "--out", str(out), "--quiet"]) == 0
+    print(capsys.readouterr().out)
+    return json.loads((out / "summary.json").read_text())
+
+
+def _add_and_compare(summary: dict, records: list[Path], out: Path, capsys) -> dict:
+    """What a user does next: compare the scenario with the effect added (the diagnosis wrote it)."""
+    with_effect = out.parent / "diagnosis" / next(f for f in summary["files"] if f.startswith("with_"))
+    assert with_effect.read_text().count("\n[effects]\n") == 1
+    assert main(["compare", str(with_effect), *map(str, records), "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    return json.loads((out / "summary.json").read_text())
+
+
+def _accept(summary: dict, effect: str, after: dict) -> None:
+    assert summary["claimed"] == effect, summary["verdict"]
+    assert summary["ranking"][0]["name"] == effect
+    assert after["error_ratio"] <= 0.5, after["error_ratio"]
+    for direction, w in after["wz"].items():
+        assert abs(w["relative_error"]) <= 0.03, (direction, w)
+
+
+def test_wheel_out_of_roundness_found_at_two_speeds(tmp_path, capsys):
+    model, records = _case(tmp_path, "", '[effects]\nwheel_out_of_roundness = { order = 4, amplitude = "0.15 mm", '
+                                         'phase_1 = 0.7, phase_2 = -1.9 }', speeds=(80.0, 56.0))
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    assert summary["evidence"]["moves_with_speed"] is True
+    assert summary["claimed_values"]["order"] == 4
+    _accept(summary, "wheel_out_of_roundness", _add_and_compare(summary, records, tmp_path / "after", capsys))
+
+
+def test_damper_blow_off_found_against_a_linear_damper_model(tmp_path, capsys):
+    model, records = _case(tmp_path, LINEAR_DAMPERS,
+                           '[effects]\ndamper_blowoff = { knee_velocity = "60 mm/s", ratio = 0.35 }')
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    _accept(summary, "damper_blowoff", _add_and_compare(summary, records, tmp_path / "after", capsys))
+    assert summary["claimed_values"]["knee_velocity"] == pytest.approx(0.06, rel=0.3)
+
+
+def test_no_effect_is_claimed_when_the_truth_has_none(tmp_path, capsys):
+    model, records = _case(tmp_path, "", "")
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    assert summary["claimed"] is None, summary["verdict"]
+    assert summary["verdict"].startswith("No candidate explains the residual")
+    assert not [f for f in summary["files"] if f.startswith("with_")]  # no scenario with an effect to add
