@@ -79,6 +79,12 @@ def test_damper_blow_off_found_against_a_linear_damper_model(tmp_path, capsys):
     assert summary["claimed_values"]["knee_velocity"] == pytest.approx(0.06, rel=0.3)
 
 
+def test_friction_in_the_suspension_found(tmp_path, capsys):
+    model, records = _case(tmp_path, "", '[effects]\nsuspension_friction = { force = "3.5 kN", stiffness = "1.5e6 N/m" }')
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    _accept(summary, "suspension_friction", _add_and_compare(summary, records, tmp_path / "after", capsys))
+
+
 def test_no_effect_is_claimed_when_the_truth_has_none(tmp_path, capsys):
     model, records = _case(tmp_path, "", "")
     summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)

@@ -27,6 +27,16 @@ def _scenario_flags(p: argparse.ArgumentParser, quiet: bool = True) -> None:
         p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _record_args(p: argparse.ArgumentParser, command: str) -> None:
+    """SCENARIO MEASUREMENT... --out DIR, for the commands that set the model against records."""
+    p.add_argument("scenario", type=Path, help="scenario with a [measurement] sensor map, e.g. "
+                                               "scenarios/measured-80kmh.toml")
+    p.add_argument("measurements", type=Path, nargs="+", metavar="MEASUREMENT",
+                   help="measured record(s): CSV (units in the header or a .units.toml sidecar) or MDF4; records "
+                        "at two speeds tell a peak fixed in frequency from one that moves with speed")
+    p.add_argument("--out", type=Path, default=Path(f"out/{command}"), help=f"output folder (default: out/{command})")
+
+
 def _air_suspension_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("air suspension set (override the scenario)")
     g.add_argument("--reservoir-volume", type=float, metavar="L", help="reservoir volume in litres")
@@ -362,11 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the coherence and Wz measured against simulated; report.html ranks the worst "
                                    "channel/band cells first. A scenario that adds [effects] is also compared "
                                    "without them, side by side.")
-    p.add_argument("scenario", type=Path, help="scenario with a [measurement] sensor map, e.g. "
-                                               "scenarios/measured-80kmh.toml")
-    p.add_argument("measurements", type=Path, nargs="+", metavar="MEASUREMENT",
-                   help="measured record(s): CSV (units in the header or a .units.toml sidecar) or MDF4")
-    p.add_argument("--out", type=Path, default=Path("out/compare"), help="output folder (default: out/compare)")
+    _record_args(p, "compare")
     _scenario_flags(p)
     p.set_defaults(func=_cmd_compare)
 
@@ -377,10 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "error, AIC/BIC and blocked cross-validation. Says why the top candidate is "
                                    "chosen, or that none explains the residual; writes the scenario with the "
                                    "claimed effect added (one line).")
-    p.add_argument("scenario", type=Path, help="scenario with a [measurement] sensor map")
-    p.add_argument("measurements", type=Path, nargs="+", metavar="MEASUREMENT",
-                   help="measured record(s); records at two speeds tell a fixed peak from one that moves")
-    p.add_argument("--out", type=Path, default=Path("out/diagnose"), help="output folder (default: out/diagnose)")
+    _record_args(p, "diagnose")
     p.add_argument("--workers", type=int, default=2, help="processes fitting candidates at once (default 2)")
     p.add_argument("--effects", metavar="NAME,NAME", help="only these candidates (default: the whole catalogue)")
     _scenario_flags(p)

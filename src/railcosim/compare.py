@@ -18,7 +18,6 @@ The metrics (docs/measurements.md), per channel, on the aligned record:
 
 from __future__ import annotations
 
-import html
 import math
 import sys
 from dataclasses import dataclass, field
@@ -373,7 +372,3 @@ def comparison_summary(scenario: Scenario, comparisons: list[Comparison], brief:
         "wz": c.wz,
     } for c in comparisons]
     return out
-
-
-def _fmt(x: float) -> str:
-    return html.escape(f"{x:.3g}")

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .compare import (_band_edges, _psd, band_errors, band_powers, comparison_summary, load_measurements,
+from .compare import (_psd, band_errors, band_powers, comparison_summary, load_measurements,
                       record_speed, run_comparisons, segment, simulate_channels)
 from .effects import CATALOGUE, effect, present_values, with_effects
 from .scenario import Scenario
@@ -30,10 +30,15 @@ from .scenario import Scenario
 __all__ = ["CLAIM", "Evidence", "Candidate", "signatures", "fit_candidate", "diagnose_scenario"]
 
 # What a claim needs (docs/measurements.md): the error down to this fraction or less, BIC lower by this much, the
-# cross-validated error down to this fraction, better in every held-out block, and a signature score of at least this.
-CLAIM = {"error_ratio": 0.75, "delta_bic": -10.0, "cv_ratio": 0.8, "signature": 0.25}
-FIT_EVALUATIONS = 16        # least-squares evaluations per candidate after the scan
+# cross-validated error down to this fraction, better in all held-out blocks but one at most (an effect that shows
+# in events, a buffer hit, may miss a block), and a signature that does not speak against it (a score this high).
+CLAIM = {"error_ratio": 0.75, "delta_bic": -10.0, "cv_ratio": 0.8, "signature": 0.15}
+FIT_EVALUATIONS = 24        # simulations of the records per candidate, all told (scan, least squares, Jacobians)
 SCAN_POINTS = 5             # points of the first parameter's range looked at before the local fit
+
+
+class _Budget(Exception):
+    """The fit has used its simulations: the best set so far stands."""
 
 
 @dataclass
@@ -62,7 +67,8 @@ def _target(sensor_map, measurements, comparisons) -> Target:
         t.measured.append({n: band_powers(x, m.fs) for n, x in m.channels.items()})
         t.measured_blocks.append([{n: band_powers(x[s], m.fs) for n, x in m.channels.items()}
                                   for s in t.block_slices(len(m.time))])
-        t.durations.append(sensor_map.start_s + sensor_map.max_offset_s + m.duration + 0.5)
+    # the fits keep the alignment, so each run need only reach the record's end
+    t.durations = [offset + m.duration + 0.1 for offset, m in zip(t.offsets, measurements)]
     return t
 
 
@@ -96,6 +102,8 @@ class Evidence:
     kurtosis_excess: float            # lateral: measured minus simulated kurtosis (0 without lateral channels)
     amplitude_slope: float            # d log(rms_meas/rms_sim) / d log(rms_sim), carbody vertical, 2 s windows
     rotation_hz: list[float]          # per record: the wheel's rotation frequency v/(2 pi r0)
+    harmonic: int = 0                 # the wheel rotation's harmonic with the most excess in every record (0: none)
+    harmonic_excess_db: float = 0.0   # that excess, the least over the records
     notes: list[str] = field(default_factory=list)
 
 
@@ -161,9 +169,11 @@ def signatures(scenario: Scenario, sensor_map, comparisons) -> Evidence:
         peaks.append(best[1])
         channels.append(best[2])
     moves = _moves_with_speed(comparisons, peaks, speeds)
+    harmonic, harmonic_db = _harmonic_excess(comparisons, rotation)
     return Evidence(peaks, channels, speeds, moves, {g: float(np.sqrt(np.mean(v))) for g, v in groups.items()},
                     low / total if total else 0.0, lateral / total if total else 0.0,
-                    float(np.mean(kurt)) if kurt else 0.0, float(np.mean(slopes)) if slopes else 0.0, rotation)
+                    float(np.mean(kurt)) if kurt else 0.0, float(np.mean(slopes)) if slopes else 0.0, rotation,
+                    harmonic, harmonic_db)
 
 
 def _excess(comparison) -> tuple[np.ndarray, np.ndarray]:
@@ -177,6 +187,22 @@ def _excess(comparison) -> tuple[np.ndarray, np.ndarray]:
         eps = 1e-3 * pm.max()
         rows.append(np.log10((pm + eps) / (ps + eps)))
     return f, np.max(rows, axis=0)
+
+
+def _harmonic_excess(comparisons, rotation: list[float], orders: int = 20) -> tuple[int, float]:
+    """Order tracking: the excess of measured over simulated (dB) at each harmonic n of the wheel rotation, in each
+    record; the harmonic whose least excess over the records is largest, and that excess."""
+    best = (0, 0.0)
+    excess = [_excess(c) for c in comparisons]
+    for n in range(1, orders + 1):
+        per_record = []
+        for (f, x), f_rot in zip(excess, rotation):
+            f0 = n * f_rot
+            near = (f >= f0 * 0.985 - 0.05) & (f <= f0 * 1.015 + 0.05)
+            per_record.append(10 * float(x[near].max()) if near.any() and f0 < f[-1] * 0.8 else 0.0)
+        if min(per_record) > best[1]:
+            best = (n, min(per_record))
+    return best
 
 
 def _moves_with_speed(comparisons, peaks: list[float], speeds: list[float]) -> bool | None:
@@ -222,16 +248,20 @@ def signature_score(name: str, ev: Evidence) -> tuple[float, str, dict]:
             guess["frequency"] = f
     elif name == "wheel_out_of_roundness":
         n = f / ev.rotation_hz[fastest]
-        harmonic = round(n) >= 1 and abs(n - round(n)) < 0.2
+        at_peak = round(n) >= 1 and abs(n - round(n)) < 0.2
+        harmonic = ev.harmonic_excess_db >= 3.0  # the model misses 3 dB or more at a harmonic in every record
         on_axle = worst in ("axle box", "bogie frame")
-        score = 0.1 + 0.35 * harmonic + 0.35 * on_axle + (0.2 if ev.moves_with_speed else
-                                                         -0.3 if ev.moves_with_speed is False else 0.0)
+        score = 0.1 + 0.2 * harmonic + 0.15 * at_peak + 0.35 * on_axle + (
+            0.2 if ev.moves_with_speed else -0.3 if ev.moves_with_speed is False else 0.0)
         reasons.append(f"the residual peaks at {f:.1f} Hz = {n:.2f} times the wheel's rotation "
                        f"({ev.rotation_hz[fastest]:.2f} Hz)")
+        if ev.harmonic:
+            reasons.append(f"at its harmonic {ev.harmonic} the model misses {ev.harmonic_excess_db:.1f} dB"
+                           + (" in every record" if len(ev.speeds) > 1 else ""))
         reasons.append(f"the largest error is on the {worst}")
         if ev.moves_with_speed is not None:
             reasons.append("the peak moves with speed" if ev.moves_with_speed else "the peak does not move with speed")
-        guess["order"] = int(max(1, round(n)))
+        guess["order"] = ev.harmonic if harmonic else int(max(1, round(n)))
     elif name == "air_spring_flow":
         score = 0.2 + 0.6 * min(1.0, ev.low_frequency_share / 0.4) + 0.2 * worst.startswith("carbody")
         reasons.append(f"{100 * ev.low_frequency_share:.0f} % of the squared error lies below 3 Hz")
@@ -268,6 +298,7 @@ class Candidate:
     delta_bic: float = math.nan
     cv_ratio: float = math.nan
     cv_blocks_better: int = 0
+    cv_blocks: int = 0
     evidence: float = math.nan       # the ranking score: -delta_bic/2 + ln(signature)
     explains: bool = False
     why_not: list[str] = field(default_factory=list)
@@ -302,11 +333,13 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     log: list[tuple[dict, np.ndarray, np.ndarray]] = []
     failed = 0
 
-    def evaluate(values: dict):
+    def evaluate(values: dict, final: bool = False):
         nonlocal failed
         for old, whole, blocks in log:
             if old == values:
                 return whole, blocks
+        if len(log) >= max_evaluations and not final:
+            raise _Budget
         try:
             whole, blocks = residual_cells(with_effects(scenario, {name: {**fixed, **values}}), target)
         except (SimulationError, UnitError, ValueError):  # a set the units refuse, or a run that diverged
@@ -317,6 +350,8 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
         return whole, blocks
 
     values = {p.name: start[p.name] for p in e.parameters if p.name in e.fitted}
+    # a third continuous parameter needs a few more runs for its Jacobian, an integer its neighbours
+    max_evaluations += 6 * max(0, len(continuous) - 2) + 3 * len(integers)
     for p in integers:  # the order of a harmonic: the signature's guess and its neighbours
         best = None
         for n in sorted({int(values[p.name]) + d for d in (-1, 0, 1)} & set(range(int(p.low), int(p.high) + 1))):
@@ -339,10 +374,12 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
         def residual(x):
             return evaluate({**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, x)}})[0]
 
-        budget = max(4, max_evaluations - len(log))
-        result = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=0.03, max_nfev=budget, x_scale=0.2)
-        values = {**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, result.x)}}
-        evaluate(values)
+        try:
+            result = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=0.03, x_scale=0.2)
+            values = {**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, result.x)}}
+            evaluate(values, final=True)
+        except _Budget:
+            pass
     best_values, best_whole, _ = min(log, key=lambda item: float(np.sum(item[1] ** 2)))
     return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best_whole ** 2)),
             "log": [(v, float(np.sum(w ** 2)), (b ** 2).sum(axis=1).tolist()) for v, w, b in log],
@@ -370,7 +407,7 @@ def _cross_validation(log: list, baseline_blocks: list[float]) -> tuple[float, i
 
 def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str | Path, workers: int = 2,
                       candidates: list[str] | None = None, show_progress: bool = True,
-                      max_evaluations: int = FIT_EVALUATIONS + SCAN_POINTS + 4) -> dict:
+                      max_evaluations: int = FIT_EVALUATIONS) -> dict:
     """``railcosim diagnose``: rank the catalogue's effects as explanations of what the model misses in the records."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -417,6 +454,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         c.delta_aic = n_cells * math.log(max(c.rss, 1e-300) / rss0) + 2 * k
         c.delta_bic = n_cells * math.log(max(c.rss, 1e-300) / rss0) + k * math.log(n_cells)
         c.cv_ratio, c.cv_blocks_better = _cross_validation(r["log"], base_block_rss)
+        c.cv_blocks = target.blocks
         c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
         checks = [(c.error_ratio <= CLAIM["error_ratio"], f"the error falls only to {c.error_ratio:.2f} of the "
                                                           f"baseline (a claim needs {CLAIM['error_ratio']})"),
@@ -424,8 +462,8 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
                                                       f"{CLAIM['delta_bic']:+.0f} or less)"),
                   (c.cv_ratio <= CLAIM["cv_ratio"], f"held out, the error is {c.cv_ratio:.2f} of the baseline's "
                                                     f"(a claim needs {CLAIM['cv_ratio']})"),
-                  (c.cv_blocks_better == target.blocks, f"better in {c.cv_blocks_better} of {target.blocks} held-out "
-                                                        "blocks"),
+                  (c.cv_blocks_better >= target.blocks - 1, f"better in only {c.cv_blocks_better} of {target.blocks} "
+                                                            "held-out blocks"),
                   (c.signature >= CLAIM["signature"], f"its signature speaks against it ({c.signature:.2f})")]
         c.why_not = [text for ok, text in checks if not ok]
         c.explains = not c.why_not
@@ -505,7 +543,8 @@ def _verdict(claimed: Candidate | None, ranking: list[Candidate], ev: Evidence, 
     words.append(f"Refit: with {_fmt_values(c.name, fitted)} the overall error falls from {base:.2f} dB to "
                  f"{base * c.error_ratio:.2f} dB ({c.error_ratio:.2f} of it); BIC {c.delta_bic:+.1f}, AIC "
                  f"{c.delta_aic:+.1f} for its {len(effect(c.name).fitted)} parameters; held-out blocks: "
-                 f"{c.cv_ratio:.2f} of the baseline's error, better in all {c.cv_blocks_better}.")
+                 f"{c.cv_ratio:.2f} of the baseline's error, better in {c.cv_blocks_better} of "
+                 f"{c.cv_blocks}.")
     others = [o for o in ranking if o is not c][:2]
     if others:
         words.append("Next: " + "; ".join(f"{o.title} (error {o.error_ratio:.2f}, BIC {o.delta_bic:+.1f})"

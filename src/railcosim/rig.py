@@ -264,7 +264,7 @@ def run_rig_scenario(scenario, out_dir: str | Path, fmu: str | Path | None = Non
     from tqdm import tqdm
 
     from .build import ensure_unit
-    from .results import ResultFolder, recover, write_json, write_text
+    from .results import ResultFolder, recover
 
     started = time.perf_counter()
     final = Path(out_dir)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import html
 import io
-import math
 import sys
 import time
 from dataclasses import dataclass

@@ -1,0 +1,69 @@
+"""Wall time of the model against a measurement: railcosim compare and railcosim diagnose on the shipped record.
+
+    python benchmarks/diagnose.py [--repeat 1] [--workers 1 2] [--out FILE]
+
+Times `compare` (two simulations: the record's, and nothing else) and a full `diagnose` (the baseline, then every
+effect of the catalogue refitted, FIT_EVALUATIONS runs each) with 1 and 2 worker processes, on
+data/measurements/ride-test-80kmh.csv (20 s at 80 km/h, 7 channels).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenarios" / "measured-80kmh.toml"
+RECORD = ROOT / "data" / "measurements" / "ride-test-80kmh.csv"
+
+
+def compare_seconds() -> float:
+    from railcosim.compare import compare_scenario
+    from railcosim.scenario import load_scenario
+
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        compare_scenario(load_scenario(SCENARIO), [RECORD], Path(out) / "c", show_progress=False)
+        return time.perf_counter() - t0
+
+
+def diagnose_seconds(workers: int) -> tuple[float, int]:
+    from railcosim.diagnose import diagnose_scenario
+    from railcosim.scenario import load_scenario
+
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        s = diagnose_scenario(load_scenario(SCENARIO), [RECORD], Path(out) / "d", workers=workers,
+                              show_progress=False)
+        return time.perf_counter() - t0, sum(c["evaluations"] for c in s["ranking"])
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(prog="benchmarks/diagnose.py", description=__doc__.splitlines()[0])
+    p.add_argument("--repeat", type=int, default=1)
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--out", type=Path, help="also write the table as Markdown here")
+    args = p.parse_args()
+    rows = [("compare, the shipped record (20 s at 80 km/h)",
+             f"{statistics.median(compare_seconds() for _ in range(args.repeat)):.1f} s")]
+    for w in args.workers:
+        runs = [diagnose_seconds(w) for _ in range(args.repeat)]
+        rows.append((f"diagnose, 6 candidates, {w} worker{'s' if w > 1 else ''}",
+                     f"{statistics.median(r[0] for r in runs):.0f} s ({runs[0][1]} refit simulations)"))
+    machine = f"{platform.processor() or platform.machine()}, {platform.system()} {platform.release()}, " \
+              f"Python {platform.python_version()}, median of {args.repeat}"
+    text = "\n".join([f"Machine: {machine}", "", "| figure | value |", "|---|---|"]
+                     + [f"| {a} | {b} |" for a, b in rows]) + "\n"
+    print(text, end="")
+    if args.out:
+        args.out.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
