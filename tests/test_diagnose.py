@@ -91,3 +91,34 @@ def test_no_effect_is_claimed_when_the_truth_has_none(tmp_path, capsys):
     assert summary["claimed"] is None, summary["verdict"]
     assert summary["verdict"].startswith("No candidate explains the residual")
     assert not [f for f in summary["files"] if f.startswith("with_")]  # no scenario with an effect to add
+
+
+def _crash_on_bending(name, scenario, target, start, max_evaluations):
+    if name == "carbody_bending":
+        raise RuntimeError("killed half way")
+    return _real_fit(name, scenario, target, start, max_evaluations)
+
+
+from railcosim import diagnose as _diagnose_module  # noqa: E402
+
+_real_fit = _diagnose_module.fit_candidate
+
+
+def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_path, monkeypatch, capsys):
+    from railcosim.diagnose import diagnose_scenario
+
+    record = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
+    scenario = load_scenario(MAP)
+    out = tmp_path / "diagnosis"
+    kwargs = dict(workers=1, candidates=["lateral_buffer", "carbody_bending"], show_progress=False,
+                  max_evaluations=3)
+    monkeypatch.setattr(_diagnose_module, "fit_candidate", _crash_on_bending)  # the workers are forked from here
+    with pytest.raises(RuntimeError, match="killed half way"):
+        diagnose_scenario(scenario, [record], out, **kwargs)
+    assert not out.exists() and len(list(tmp_path.glob(".diagnosis.refits/*-lateral_buffer.json"))) == 1
+    monkeypatch.setattr(_diagnose_module, "fit_candidate", _real_fit)
+    capsys.readouterr()
+    summary = diagnose_scenario(scenario, [record], out, **kwargs)
+    assert "resuming: 1 of 2 refits done before" in capsys.readouterr().err
+    assert {c["name"] for c in summary["ranking"]} == {"lateral_buffer", "carbody_bending"}
+    assert not (tmp_path / ".diagnosis.refits").exists()  # written out: the checkpoint goes

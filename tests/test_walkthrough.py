@@ -34,6 +34,11 @@ def test_the_walkthrough_runs_as_written(tmp_path, monkeypatch, capsys):
     for out in printed:
         first = out.splitlines()[0]
         assert first[:60] in text, first
+    # and the diagnosis's ranking, row by row
+    rows = [line for line in printed[1].splitlines() if line.split("  ")[0].strip() and line.rstrip().endswith(("yes", "no"))]
+    assert len(rows) == 6
+    for row in rows:
+        assert row in text, row
     diagnosis = json.loads(Path("out/diagnose/summary.json").read_text())
     assert diagnosis["claimed"] == "carbody_bending"
     after = json.loads(Path("out/compare-after/summary.json").read_text())

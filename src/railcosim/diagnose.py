@@ -321,8 +321,6 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     """Fit effect *name*'s parameters to the target from *start*: integers by trying their neighbours, then a coarse
     scan of the first continuous parameter, then bounded least squares. Every evaluation is kept (for the
     cross-validation)."""
-    from scipy.optimize import least_squares
-
     from .master import SimulationError
     from .units import UnitError
 
@@ -352,6 +350,21 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     values = {p.name: start[p.name] for p in e.parameters if p.name in e.fitted}
     # a third continuous parameter needs a few more runs for its Jacobian, an integer its neighbours
     max_evaluations += 6 * max(0, len(continuous) - 2) + 3 * len(integers)
+    try:
+        values = _fit_stages(values, integers, continuous, evaluate)
+    except _Budget:
+        pass
+    best_values, best_whole, _ = min(log, key=lambda item: float(np.sum(item[1] ** 2)))
+    return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best_whole ** 2)),
+            "log": [(v, float(np.sum(w ** 2)), (b ** 2).sum(axis=1).tolist()) for v, w, b in log],
+            "failed": failed}
+
+
+def _fit_stages(values: dict, integers: list, continuous: list, evaluate) -> dict:
+    """The stages of a fit: integers by their neighbours, a scan of the first continuous parameter, then bounded
+    least squares on the band errors; *evaluate* raises _Budget when the runs are used up."""
+    from scipy.optimize import least_squares
+
     for p in integers:  # the order of a harmonic: the signature's guess and its neighbours
         best = None
         for n in sorted({int(values[p.name]) + d for d in (-1, 0, 1)} & set(range(int(p.low), int(p.high) + 1))):
@@ -359,31 +372,25 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
             if best is None or rss < best[0]:
                 best = (rss, n)
         values[p.name] = best[1]
-    if continuous:
-        first = continuous[0]
-        xs = [_to_x(first, values[first.name])] + list(np.linspace(0.05, 0.95, SCAN_POINTS))
-        best = None
-        for x in xs:
-            trial = {**values, first.name: _from_x(first, x)}
-            rss = float(np.sum(evaluate(trial)[0] ** 2))
-            if best is None or rss < best[0]:
-                best = (rss, trial)
-        values = best[1]
-        x0 = np.array([min(max(_to_x(p, values[p.name]), 0.0), 1.0) for p in continuous])
+    if not continuous:
+        return values
+    first = continuous[0]
+    best = None
+    for x in [_to_x(first, values[first.name])] + list(np.linspace(0.05, 0.95, SCAN_POINTS)):
+        trial = {**values, first.name: _from_x(first, x)}
+        rss = float(np.sum(evaluate(trial)[0] ** 2))
+        if best is None or rss < best[0]:
+            best = (rss, trial)
+    values = best[1]
+    x0 = np.array([min(max(_to_x(p, values[p.name]), 0.0), 1.0) for p in continuous])
 
-        def residual(x):
-            return evaluate({**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, x)}})[0]
+    def residual(x):
+        return evaluate({**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, x)}})[0]
 
-        try:
-            result = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=0.03, x_scale=0.2)
-            values = {**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, result.x)}}
-            evaluate(values, final=True)
-        except _Budget:
-            pass
-    best_values, best_whole, _ = min(log, key=lambda item: float(np.sum(item[1] ** 2)))
-    return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best_whole ** 2)),
-            "log": [(v, float(np.sum(w ** 2)), (b ** 2).sum(axis=1).tolist()) for v, w, b in log],
-            "failed": failed}
+    result = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=0.03, x_scale=0.2)
+    values = {**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, result.x)}}
+    evaluate(values, final=True)
+    return values
 
 
 def _fit_job(job):
@@ -438,12 +445,18 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         cands[name] = Candidate(name, e.title, present, score, reason)
         start = {**e.defaults(), **(present or {}), **guess}
         jobs.append((name, scenario, target, start, max_evaluations))
-    results = []
+    # each finished refit is kept until the diagnosis is written: a run killed half way resumes with the others
+    checkpoint = _Checkpoint(out_dir, scenario, paths, max_evaluations)
+    results = [r for r in (checkpoint.get(name) for name in names) if r is not None]
+    if results:
+        print(f"railcosim: resuming: {len(results)} of {len(jobs)} refits done before", file=sys.stderr)
+    todo = [job for job in jobs if job[0] not in {r["name"] for r in results}]
     with ProcessPoolExecutor(max_workers=max(1, workers)) as pool, \
-            tqdm(total=len(jobs), desc="refit", unit="effect", disable=not show_progress, leave=False) as bar:
-        futures = [pool.submit(_fit_job, job) for job in jobs]
+            tqdm(total=len(jobs), initial=len(results), desc="refit", unit="effect", disable=not show_progress,
+                 leave=False) as bar:
+        futures = [pool.submit(_fit_job, job) for job in todo]
         for fut in as_completed(futures):
-            results.append(fut.result())
+            results.append(checkpoint.put(fut.result()))
             bar.update(1)
     k_of = {name: len(effect(name).fitted) for name in names}
     for r in results:
@@ -490,7 +503,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
             line = _effect_line(claimed)
             summary["add_line"] = line
             # relative to where the file will be, so that the two move together with the project
-            extends = os.path.relpath(Path(scenario.path).resolve(), out_dir.resolve())
+            extends = os.path.relpath(os.path.abspath(scenario.path), os.path.abspath(out_dir))
             write_text(folder / f"with_{claimed.name}.toml",
                        f'title = "{scenario.get("title", Path(scenario.path).stem)}, with {claimed.title} '
                        f'(diagnosed)"\nextends = "{extends}"\n\n[effects]\n{line}\n')
@@ -503,7 +516,50 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         summary["files"] = files
         write_text(folder / "report.html", _report(summary, ranking))
         write_json(folder / "summary.json", summary)
+    checkpoint.remove()
     return summary
+
+
+class _Checkpoint:
+    """Finished refits, one JSON file each, next to the output folder; keyed by everything they depend on (the
+    model's data, the records' bytes, the units' binaries, the budget), so a changed input never reuses one."""
+
+    def __init__(self, out_dir: Path, scenario: Scenario, paths, budget: int):
+        import hashlib
+        import json
+
+        from .build import ensure_unit
+        from .vehicle import UNIT_TABLES
+
+        h = hashlib.sha256(json.dumps(scenario.data, sort_keys=True, default=str).encode())
+        for p in [*paths, *(ensure_unit(u) for u in UNIT_TABLES)]:
+            h.update(Path(p).read_bytes())
+        h.update(str(budget).encode())
+        self.key = h.hexdigest()[:16]
+        self.folder = out_dir.with_name(f".{out_dir.name}.refits")
+
+    def _path(self, name: str) -> Path:
+        return self.folder / f"{self.key}-{name}.json"
+
+    def get(self, name: str) -> dict | None:
+        import json
+
+        try:
+            return json.loads(self._path(name).read_text())
+        except (OSError, ValueError):
+            return None
+
+    def put(self, result: dict) -> dict:
+        from .results import write_json
+
+        self.folder.mkdir(parents=True, exist_ok=True)
+        write_json(self._path(result["name"]), result)
+        return result
+
+    def remove(self) -> None:
+        import shutil
+
+        shutil.rmtree(self.folder, ignore_errors=True)
 
 
 def _fmt_values(name: str, values: dict) -> str:
