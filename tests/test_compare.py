@@ -30,7 +30,8 @@ def test_theil_split_and_cross_correlation_of_known_signals():
     assert out["xcorr_max"] > 0.95
     # half the amplitude is -6 dB in every band that holds the signal
     e = np.array(out["band_error_db"])
-    assert e[np.argmin(np.abs(np.array([2.0])[:, None] - 10 ** (np.arange(-3, 19) / 10)))] == pytest.approx(-6.0, abs=0.3)
+    band_2hz = int(np.argmin(np.abs(10 ** (np.arange(-3, 19) / 10) - 2.0)))
+    assert e[band_2hz] == pytest.approx(-6.0, abs=0.3)
 
 
 def test_band_powers_add_up_to_the_variance():

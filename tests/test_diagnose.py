@@ -80,7 +80,8 @@ def test_damper_blow_off_found_against_a_linear_damper_model(tmp_path, capsys):
 
 
 def test_friction_in_the_suspension_found(tmp_path, capsys):
-    model, records = _case(tmp_path, "", '[effects]\nsuspension_friction = { force = "3.5 kN", stiffness = "1.5e6 N/m" }')
+    model, records = _case(tmp_path, "",
+                           '[effects]\nsuspension_friction = { force = "3.5 kN", stiffness = "1.5e6 N/m" }')
     summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
     _accept(summary, "suspension_friction", _add_and_compare(summary, records, tmp_path / "after", capsys))
 

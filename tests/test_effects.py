@@ -61,7 +61,8 @@ def test_a_wrong_effect_line_is_named_with_its_file_and_line(tmp_path, line, wor
 
 
 def test_an_effect_and_the_scenario_setting_the_same_value_differently_is_refused(tmp_path):
-    with pytest.raises(ScenarioError, match=r"s.toml:3: effects.carbody_bending: sets carbody.\"bending.frequency\" = 9.5, which the scenario sets to 11.0 at .*s.toml"):
+    with pytest.raises(ScenarioError, match=r"s.toml:3: effects.carbody_bending: sets carbody.\"bending.frequency\" = "
+                                            r"9.5, which the scenario sets to 11.0 at .*s.toml"):
         _scenario(tmp_path, '[effects]\ncarbody_bending = { frequency = 9.5, damping = 0.03 }\n'
                             '[carbody]\n"interface.x" = 9.5\n"bending.frequency" = 11.0\n')
 

@@ -35,7 +35,7 @@ def test_the_walkthrough_runs_as_written(tmp_path, monkeypatch, capsys):
         first = out.splitlines()[0]
         assert first[:60] in text, first
     # and the diagnosis's ranking, row by row
-    rows = [line for line in printed[1].splitlines() if line.split("  ")[0].strip() and line.rstrip().endswith(("yes", "no"))]
+    rows = [line for line in printed[1].splitlines() if line.rstrip().endswith(("  yes", "  no"))]
     assert len(rows) == 6
     for row in rows:
         assert row in text, row

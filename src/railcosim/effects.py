@@ -276,8 +276,9 @@ def apply_effects(scenario) -> None:
                 # the same file setting both is a contradiction; a base it extends is overridden by the effect
                 if own is not None and _origin_file(scenario, f"{table}.{var}") == \
                         _origin_file(scenario, f"effects.{name}") and not _same(own, value):
+                    where = scenario.where(f"{table}.{var}")
                     raise scenario.error(f"effects.{name}", f"sets {table}.\"{var}\" = {value!r}, which the "
-                                                            f"scenario sets to {own!r} at {scenario.where(f'{table}.{var}')}")
+                                                            f"scenario sets to {own!r} at {where}")
                 target[var] = value
                 scenario.origins.setdefault(f"{table}.{var}", scenario.origins.get(f"effects.{name}", "--set"))
 

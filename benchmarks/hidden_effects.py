@@ -1,0 +1,76 @@
+"""Which hidden effects the diagnosis finds: truth models beyond the test suite's, each with one effect, 3 % sensor
+noise and mismatches (carbody 2 % lighter, primary 3 % stiffer), diagnosed against the flagship (or the model the
+case names). Prints one row per case: the baseline error, what was claimed, with what, and the error left.
+
+    python benchmarks/hidden_effects.py [CASE ...] [--out FILE]
+
+An effect smaller than what the mismatches and the noise leave is not claimed, and should not be: the table says
+which ones are, on this car and track (docs/measurements.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MAP = ROOT / "scenarios" / "measured-80kmh.toml"
+MISMATCH = '[carbody]\nmass = 32480.0\n[bogie]\n"primary.kz" = 703000.0\n'
+# name: (the model's own tables, the hidden effect, speeds in km/h, record length in s, noise)
+CASES = {
+    "bending 7.5 Hz at 100 km/h": ("", 'carbody_bending = { frequency = "7.5 Hz", damping = 0.06 }', [100], 30.0, 0.05),
+    "eccentric wheels 0.25 mm": ("", 'wheel_out_of_roundness = { order = 1, amplitude = "0.25 mm" }', [80], 20.0,
+                                 0.03),
+    "blow-off against Table 3's": ("", "damper_blowoff = { knee_velocity = 0.12, ratio = 0.15 }", [80], 20.0, 0.03),
+    "lateral buffer 3 mm": ("", 'lateral_buffer = { gap = "3 mm", force_factor = 3.0 }', [80], 20.0, 0.03),
+    "lateral buffer 6 mm": ("", 'lateral_buffer = { gap = "6 mm", force_factor = 2.0 }', [80], 20.0, 0.03),
+    "pipe flow against a plain spring, 40 s": ("[air_spring]\npipeFlow = false\n", None, [80], 40.0, 0.03),
+}
+
+
+def run_case(name: str, folder: Path) -> dict:
+    from railcosim.diagnose import diagnose_scenario
+    from railcosim.scenario import load_scenario
+    from railcosim.synthetic import synthesize
+
+    own, effect, speeds, duration, noise = CASES[name]
+    model = folder / "model.toml"
+    model.write_text(f'extends = "{MAP}"\n{own}')
+    truth = folder / "truth.toml"
+    # the pipe-flow case: the truth is the flagship itself, whose air springs have the flow
+    truth.write_text(f'extends = "{MAP if effect is None else model}"\n'
+                     + (f"[effects]\n{effect}\n" if effect else "") + MISMATCH)
+    records = [synthesize(load_scenario(truth, [f"simulation.speed_kmh={v}"]), folder / f"record_{v}.csv",
+                          duration_s=duration, noise=noise, seed=11 + v) for v in speeds]
+    t0 = time.perf_counter()
+    s = diagnose_scenario(load_scenario(model), records, folder / "diagnosis", show_progress=False)
+    top = s["ranking"][0]
+    return {"case": name, "baseline_db": s["overall_error_db"], "claimed": s["claimed"] or "none",
+            "values": s["claimed_values"], "error_ratio": top["error_ratio"] if s["claimed"] else None,
+            "seconds": time.perf_counter() - t0}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(prog="benchmarks/hidden_effects.py", description=__doc__.splitlines()[0])
+    p.add_argument("cases", nargs="*", help=f"cases (default: all): {', '.join(CASES)}")
+    p.add_argument("--out", type=Path, help="also write the table as Markdown here")
+    args = p.parse_args()
+    lines = ["| truth | baseline error | claimed | fitted | error left | s |", "|---|---|---|---|---|---|"]
+    for name in args.cases or CASES:
+        with tempfile.TemporaryDirectory() as folder:
+            r = run_case(name, Path(folder))
+        values = ", ".join(f"{k} {v:.3g}" for k, v in (r["values"] or {}).items() if not k.startswith("length"))
+        left = f"{r['error_ratio']:.2f}" if r["error_ratio"] is not None else "-"
+        lines.append(f"| {name} | {r['baseline_db']:.2f} dB | {r['claimed']} | {values or '-'} | {left} | "
+                     f"{r['seconds']:.0f} |")
+        print(lines[-1], flush=True)
+    if args.out:
+        args.out.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
