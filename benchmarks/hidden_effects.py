@@ -1,5 +1,5 @@
-"""Which hidden effects the diagnosis finds: truth models beyond the test suite's, each with one effect, 3 % sensor
-noise and mismatches (carbody 2 % lighter, primary 3 % stiffer), diagnosed against the flagship (or the model the
+"""Which hidden effects the diagnosis finds: truth models beyond the test suite's, each with one effect, sensor
+noise (3 %, 5 % in the bending case) and mismatches (carbody 2 % lighter, primary 3 % stiffer), diagnosed against the flagship (or the model the
 case names). Prints one row per case: the baseline error, what was claimed, with what, and the error left.
 
     python benchmarks/hidden_effects.py [CASE ...] [--out FILE]

@@ -120,7 +120,7 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     track = track_of(scenario, length)
     vehicle = vehicle_system(scenario, s.duration_s, track, fmus)
     about = {"scenario": str(scenario.path), "title": scenario.get("title", scenario.path.stem),
-             "air_spring": dict(scenario.get("air_spring") or {})}
+             "air_spring": dict(scenario.get("air_spring") or {}), "effects": dict(scenario.get("effects") or {})}
     return run_vehicle(vehicle, s, about, out_dir, show_progress, monolithic_substeps, artifacts, started)
 
 
@@ -235,7 +235,7 @@ def _evaluate(about: dict, s: SimulationSettings, result, vehicle, out_dir: Path
         "rating_vertical": comfort_scale(wz_v), "rating_lateral": comfort_scale(wz_l),
         "comfort": comfort, "carbody_vertical_psd_peak_hz": bounce_hz,
         "static": {"wheel_loads_sum_n": float(loads)},
-        "air_spring": about["air_spring"],
+        "air_spring": about["air_spring"], "effects": about.get("effects", {}),
         "files": ["timeseries.csv", *plots, "report.html"] if artifacts else [],
     }
 
