@@ -442,7 +442,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     base_block_rss = (base_blocks ** 2).sum(axis=1).tolist()
     ev = signatures(scenario, sensor_map, baseline)
 
-    names = candidates or list(CATALOGUE)
+    names = list(candidates or CATALOGUE)
     cands: dict[str, Candidate] = {}
     jobs = []
     for name in names:
