@@ -144,11 +144,15 @@ def align(measured: dict[str, np.ndarray], model: ModelRun, start_s: float, max_
     return (lo + k) / model.fs, float(total[k] / len(measured))
 
 
+def _nperseg(n: int, fs: float) -> int:
+    """Welch segments of about 10 s (a power of two samples, 256 at least), or the whole record if shorter."""
+    return int(min(n, max(256, 2 ** int(math.log2(max(fs * 10.0, 2.0))))))
+
+
 def _psd(x: np.ndarray, fs: float, y: np.ndarray | None = None):
     from scipy.signal import csd, welch
 
-    nperseg = int(min(len(x), max(256, 2 ** int(math.log2(max(fs * 10.0, 2.0))))))
-    nperseg = min(nperseg, len(x))
+    nperseg = _nperseg(len(x), fs)
     if y is None:
         return welch(x, fs=fs, nperseg=nperseg, detrend="constant")
     return csd(x, y, fs=fs, nperseg=nperseg, detrend="constant")
@@ -198,8 +202,7 @@ def channel_metrics(m: np.ndarray, s: np.ndarray, fs: float) -> dict:
     window = xc[mid - lag_max: mid + lag_max + 1]
     k = int(np.argmax(window))
     pm, ps = band_powers(m, fs), band_powers(s, fs)
-    nperseg = min(len(m), max(256, 2 ** int(math.log2(max(fs * 10.0, 2.0)))))
-    f, coh = coherence(m, s, fs=fs, nperseg=nperseg)
+    f, coh = coherence(m, s, fs=fs, nperseg=_nperseg(len(m), fs))
     band_coh = []
     for _, lo, hi in _band_edges(fs):
         inside = (f >= lo) & (f < hi)

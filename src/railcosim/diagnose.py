@@ -74,17 +74,23 @@ def _target(sensor_map, measurements, comparisons) -> Target:
 
 def residual_cells(scenario: Scenario, target: Target) -> tuple[np.ndarray, np.ndarray]:
     """E_b of every cell (all records, channels, bands) for the model *scenario*; and per block (blocks x cells)."""
-    whole, per_block = [], [[] for _ in range(target.blocks)]
+    sims = []
     for i, m in enumerate(target.measurements):
         model = simulate_channels(scenario, target.sensor_map, target.speeds[i], target.durations[i])
-        sim = segment(model, target.offsets[i], len(m.time))
+        sims.append(segment(model, target.offsets[i], len(m.time)))
+    return cells_of(target, sims)
+
+
+def cells_of(target: Target, sims: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """The cells of simulated series already aligned to the records (one dict of channels per record)."""
+    whole, per_block = [], [[] for _ in range(target.blocks)]
+    for i, (m, sim) in enumerate(zip(target.measurements, sims)):
         slices = target.block_slices(len(m.time))
         for name in m.channels:
             whole.append(band_errors(target.measured[i][name], band_powers(sim[name], m.fs)))
             for b, s in enumerate(slices):
                 per_block[b].append(band_errors(target.measured_blocks[i][b][name], band_powers(sim[name][s], m.fs)))
     return np.concatenate(whole), np.array([np.concatenate(b) for b in per_block])
-
 
 # --------------------------------------------------------------------------------------------------- signatures
 
@@ -436,7 +442,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     baseline = run_comparisons(scenario, sensor_map, measurements)
     target = _target(sensor_map, measurements, baseline)
     target.speeds = [record_speed(scenario, m) for m in measurements]
-    base_whole, base_blocks = residual_cells(scenario, target)
+    base_whole, base_blocks = cells_of(target, [c.simulated for c in baseline])  # the comparison's runs
     rss0 = float(np.sum(base_whole ** 2))
     n_cells = base_whole.size
     base_block_rss = (base_blocks ** 2).sum(axis=1).tolist()
