@@ -28,6 +28,10 @@ CASES = {
     "lateral buffer 3 mm": ("", 'lateral_buffer = { gap = "3 mm", force_factor = 3.0 }', [80], 20.0, 0.03),
     "lateral buffer 6 mm": ("", 'lateral_buffer = { gap = "6 mm", force_factor = 2.0 }', [80], 20.0, 0.03),
     "pipe flow against a plain spring, 40 s": ("[air_spring]\npipeFlow = false\n", None, [80], 40.0, 0.03),
+    # the suite's case (tests/test_diagnose.py), there against the bending mode alone, here the whole catalogue
+    "out-of-round order 4, 0.15 mm, at 80 and 56 km/h": ("", 'wheel_out_of_roundness = { order = 4, amplitude = '
+                                                          '"0.15 mm", phase_1 = 0.7, phase_2 = -1.9 }', [80, 56],
+                                                          20.0, 0.03),
 }
 
 

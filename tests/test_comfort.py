@@ -257,3 +257,27 @@ def test_figures_are_written(tmp_path):
     q = plot_wz_route(routes, tmp_path / "wz.png", "Wz", speed_kmh=80.0)
     for path in (p, q):
         assert path.exists() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_figures_drawn_in_two_processes_are_all_written_or_the_call_fails(tmp_path):
+    """plots.render draws half the figures in a forked child: every file is there after it returns, in order, and
+    a figure that fails in the child fails the call, naming it."""
+    from functools import partial
+
+    from railcosim.comfort import plot_psd
+    from railcosim.plots import render
+
+    f = np.linspace(0.0, 50.0, 501)
+    series = {"a": (f, 1.0 + np.exp(-f))}
+    paths = [tmp_path / f"psd{k}.png" for k in range(4)]
+    assert render([(p, partial(plot_psd, series, p, p.stem)) for p in paths]) == paths
+    for p in paths:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p
+
+    def broken():
+        raise ValueError("no data")
+
+    bad = tmp_path / "bad.png"
+    with pytest.raises(RuntimeError, match="bad.png"):
+        render([(bad, broken), (tmp_path / "good.png", partial(plot_psd, series, tmp_path / "good.png", "good"))])
+    assert not bad.exists()

@@ -586,11 +586,10 @@ def test_contact_table_header_compiles_and_reads_back(tmp_path, unit_table):
     for name in ("CT_NY 321", "CT_NPHI 101", "CT_NPOINTS 2", "CT_Y0", "CT_DY", "CT_PHI0", "CT_DPHI",
                  "CT_NOMINAL_RADIUS (0.43)", "CT_CONE_SLOPE (0.0)", f"CT_U_SPLIT ({T.U_SPLIT!r})"):
         assert f"#define {name}" in hdr, name
-    for q in T.QUANTITIES:
-        assert f"static const float CT_{q.upper()}[2][CT_NPOINTS][CT_NY][CT_NPHI] = {{" in hdr
+    assert "static const float CT_TABLE[2][CT_NPOINTS][CT_NY][CT_NPHI][CT_NQ] = {" in hdr
     (tmp_path / "contact_table.h").write_text(hdr)
     probes = [(0, 0, 0, 0), (0, 1, 200, 60), (1, 0, 320, 100), (1, 1, 100, 90), (0, 0, 260, 50)]
-    body = "\n".join(f'  printf("%.9g\\n", (double)CT_{q.upper()}[{s}][{p}][{i}][{j}]);'
+    body = "\n".join(f'  printf("%.9g\\n", (double)CT_TABLE[{s}][{p}][{i}][{j}][CT_Q_{q.upper()}]);'
                      for q in T.QUANTITIES for s, p, i, j in probes)
     (tmp_path / "probe.c").write_text('#include <stdio.h>\n#include "contact_table.h"\nint main(void) {\n' + body
                                       + '\n  printf("%d %d %d %.17g %.17g\\n", CT_NY, CT_NPHI, CT_NPOINTS, CT_DY, '

@@ -40,8 +40,9 @@ def _case(tmp_path: Path, baseline_tables: str, effect_line: str, speeds=(80.0,)
     return model, records
 
 
-def _diagnose(model: Path, records: list[Path], out: Path, capsys) -> dict:
-    assert main(["diagnose", str(model), *map(str, records), "--out", str(out), "--quiet"]) == 0
+def _diagnose(model: Path, records: list[Path], out: Path, capsys, effects: str | None = None) -> dict:
+    extra = ["--effects", effects] if effects else []
+    assert main(["diagnose", str(model), *map(str, records), "--out", str(out), "--quiet", *extra]) == 0
     print(capsys.readouterr().out)
     return json.loads((out / "summary.json").read_text())
 
@@ -64,9 +65,14 @@ def _accept(summary: dict, effect: str, after: dict) -> None:
 
 
 def test_wheel_out_of_roundness_found_at_two_speeds(tmp_path, capsys):
+    # against the catalogue's other effect with a sharp spectral peak, the bending mode (two records refitted by
+    # two candidates: a third of the whole catalogue's time; benchmarks/hidden_effects.py runs this case against
+    # the whole catalogue)
     model, records = _case(tmp_path, "", '[effects]\nwheel_out_of_roundness = { order = 4, amplitude = "0.15 mm", '
                                          'phase_1 = 0.7, phase_2 = -1.9 }', speeds=(80.0, 56.0))
-    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys,
+                        effects="wheel_out_of_roundness,carbody_bending")
+    assert [c["name"] for c in summary["ranking"]] == ["wheel_out_of_roundness", "carbody_bending"]
     assert summary["evidence"]["moves_with_speed"] is True
     assert summary["claimed_values"]["order"] == 4
     _accept(summary, "wheel_out_of_roundness", _add_and_compare(summary, records, tmp_path / "after", capsys))

@@ -78,3 +78,31 @@ def test_the_next_run_says_what_an_interrupted_run_left(tmp_path):
     done = subprocess.run(command(out, 80.0), check=True, capture_output=True, text=True)
     assert "the previous complete result was restored" in done.stderr
     assert_complete(out)
+
+
+def test_a_command_killed_while_writing_takes_its_work_with_it(tmp_path):
+    """SIGKILL to the command (the supervising parent) while its child writes the result and draws the figures:
+    the child and the drawing process end with it, so the folder's lock is free for the next run at once."""
+    out = tmp_path / "run"
+    lock = tmp_path / ".run.lock"
+    proc = subprocess.Popen(command(out, 40.0), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120.0
+    while not (lock.exists() and lock.read_text().strip()) and time.monotonic() < deadline:
+        time.sleep(0.005)  # the lock is taken when the run starts to write its result
+    assert proc.poll() is None, "the run ended before it wrote"
+    writer = int(lock.read_text())
+    assert writer != proc.pid  # the child writes
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        try:
+            os.kill(writer, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.01)
+    else:
+        pytest.fail(f"the run's child {writer} outlived the killed command")
+    done = subprocess.run(command(out, 60.0), capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert assert_complete(out)["air_spring"]["reservoirVolume"] == pytest.approx(0.06)

@@ -75,6 +75,34 @@ def test_summary_and_files(flagship):
     assert "Sperling" in (out / "report.html").read_text()
 
 
+def test_the_summary_says_where_the_time_went(flagship):
+    """End to end (from the command's start), the phases that make it up, and the time inside each unit."""
+    _, summary, _ = flagship
+    phases = summary["phases_s"]
+    for name in ("track_s", "vehicle_s", "units_set_up_s", "stepping_s", "timeseries_csv_s", "evaluation_s",
+                 "plots_s", "report_s"):
+        assert phases[name] >= 0.0, name
+    # the phases follow one another: together they are the end-to-end time, less what lies between them
+    assert 0.9 * summary["end_to_end_s"] <= sum(phases.values()) <= summary["end_to_end_s"]
+    assert summary["end_to_end_s"] >= summary["wall_s"] >= summary["cosimulation_s"] >= summary["stepping_s"]
+    assert summary["realtime_factor_end_to_end"] == pytest.approx(16.0 / summary["end_to_end_s"])
+    assert summary["realtime_factor_loop"] == pytest.approx(16.0 / summary["stepping_s"])
+    by_unit = summary["units_s_by_unit"]
+    assert sorted(by_unit) == ["AirSpring", "Bogie", "Carbody", "TrackContact"]
+    assert sum(by_unit.values()) == pytest.approx(summary["units_s"], rel=1e-9)
+    assert summary["units_s"] < summary["stepping_s"]
+
+
+def test_the_time_series_keeps_nine_digits(flagship):
+    """timeseries.csv: every value to 9 significant digits, as read back (the writer formats a row at once)."""
+    out, _, series = flagship
+    header, first = (out / "timeseries.csv").read_text().split("\n")[:2]
+    names, cells = header.split(","), first.split(",")
+    assert len(cells) == len(names)
+    for name, cell in zip(names, cells):
+        assert cell == f"{series[name][0]:.9g}", name
+
+
 def test_the_report_is_one_file_with_both_psds(flagship):
     """report.html holds its images (data URIs), so the page alone can be sent; the PNGs stay beside it."""
     import base64

@@ -30,13 +30,17 @@ double hertz_stiffness(const HertzShape *s, double E_combined) {
 }
 
 void hertz_axes(const HertzShape *s, double E_combined, double N, HertzContact *out) {
+    hertz_axes_of(s, E_combined, N, hertz_stiffness(s, E_combined), out);
+}
+
+void hertz_axes_of(const HertzShape *s, double E_combined, double N, double stiffness, HertzContact *out) {
     double W = N > 0 ? N : 0.0;
     double Dshort = 2.0 * cbrt(6.0 * s->E * W * s->R / (PI * s->k * E_combined));
     double Dlong = s->k * Dshort; /* D_y / D_x = k */
     /* long axis across the direction of the larger radius: along y unless swapped */
     out->a = 0.5 * (s->swapped ? Dlong : Dshort);
     out->b = 0.5 * (s->swapped ? Dshort : Dlong);
-    out->stiffness = hertz_stiffness(s, E_combined);
+    out->stiffness = stiffness;
 }
 
 int hertz_contact(double A, double B, double E_combined, double N, HertzContact *out) {

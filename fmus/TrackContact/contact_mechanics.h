@@ -27,6 +27,8 @@ typedef struct {
 int hertz_shape(double A, double B, HertzShape *s);
 double hertz_stiffness(const HertzShape *s, double E_combined);
 void hertz_axes(const HertzShape *s, double E_combined, double N, HertzContact *out);
+/* hertz_axes() for a caller that has the stiffness hertz_stiffness(s, E_combined) already */
+void hertz_axes_of(const HertzShape *s, double E_combined, double N, double stiffness, HertzContact *out);
 
 /* Kalker's linear-theory coefficients c11, c22, c23 for the semi-axis ratio a/b and Poisson's ratio nu (0..0.5),
  * from Kalker's table (a/b = 0.1 ... 10; beyond it the table's end values are held); c23 may be NULL. */

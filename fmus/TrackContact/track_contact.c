@@ -52,25 +52,20 @@ static int table_cell(double y, double phi, TableCell *c) {
  * while the nodes that have it weigh at least half. There the point is far below the touching one. */
 static int geometry(int side, int p, const TableCell *c, WheelGeometry *g) {
     const int i = c->i, j = c->j;
-    const int ii[4] = {i, i + 1, i, i + 1}, jj[4] = {j, j, j + 1, j + 1};
+    const float *node[4] = {CT_TABLE[side][p][i][j], CT_TABLE[side][p][i + 1][j], CT_TABLE[side][p][i][j + 1],
+                            CT_TABLE[side][p][i + 1][j + 1]};
     double w[4] = {c->c00, c->c10, c->c01, c->c11}, present = 0.0;
     for (int k = 0; k < 4; k++) {
-        if (CT_Z_TOUCH[side][p][ii[k]][jj[k]] < -0.5f) w[k] = 0.0;
+        if (node[k][CT_Q_Z_TOUCH] < -0.5f) w[k] = 0.0;
         present += w[k];
     }
     if (!(present >= 0.5)) return 0;
     for (int k = 0; k < 4; k++) w[k] /= present;
-#define LOOK(T) (w[0] * T[side][p][ii[0]][jj[0]] + w[1] * T[side][p][ii[1]][jj[1]] + w[2] * T[side][p][ii[2]][jj[2]] + \
-                 w[3] * T[side][p][ii[3]][jj[3]])
-    g->z_touch = LOOK(CT_Z_TOUCH);
-    g->delta = LOOK(CT_DELTA);
-    g->radius = LOOK(CT_RADIUS);
-    g->kappa_w = LOOK(CT_KAPPA_W);
-    g->kappa_r = LOOK(CT_KAPPA_R);
-    g->kappa_roll = LOOK(CT_KAPPA_ROLL);
-    g->lever_y = LOOK(CT_LEVER_Y);
-    g->lever_z = LOOK(CT_LEVER_Z);
-#undef LOOK
+    double q[CT_NQ];
+    for (int n = 0; n < CT_NQ; n++)
+        q[n] = w[0] * node[0][n] + w[1] * node[1][n] + w[2] * node[2][n] + w[3] * node[3][n];
+    *g = (WheelGeometry){q[CT_Q_Z_TOUCH], q[CT_Q_DELTA], q[CT_Q_RADIUS], q[CT_Q_KAPPA_W], q[CT_Q_KAPPA_R],
+                         q[CT_Q_KAPPA_ROLL], q[CT_Q_LEVER_Y], q[CT_Q_LEVER_Z]};
     return 1;
 }
 
@@ -165,7 +160,11 @@ void unit_initialize_states(Instance *inst) {
 
 /* What one contact point gives: its forces on the wheel (track frame) and what the outputs report of it. */
 typedef struct {
-    double f[3], lever[3], N, Fx, Fy, approach;
+    double f[3], lever[3], N, Fx, Fy;
+    double gap;        /* the normal approach over cos(delta): the point touches where it is positive */
+    double approach;   /* the normal approach, where the point touches */
+    int present;       /* the table has the point here (g is its geometry) */
+    WheelGeometry g;
 } PointForce;
 
 /* Contact point p of wheel s: geometry, normal force, creepages, creep forces (docs/contact.md).
@@ -179,20 +178,36 @@ typedef struct {
  *          the rail's material: alignment and level enter through the relative displacement, the geometry);
  * longitudinal xi_x = slip_x / V, lateral in the contact plane xi_y = slip . t / V (its yaw part -psi r/r0 comes
  * from the spin about the yawed axle), spin phi = (omega_wheel . n) / V = (w_3 cos(delta) -+ Omega sin(delta)) / V
- * (left -, right +). Forces: Hertz normal force with a little damping, Polach's creep forces with his spin term. */
+ * (left -, right +). Forces: Hertz normal force with a little damping, Polach's creep forces with his spin term.
+ * A point that does not touch (most of the time the flange's) costs its table lookup and its gap alone: its
+ * forces are zero whatever its lever and creepages. */
 static void contact_point(Instance *inst, int s, int p, const TableCell *cell, const RailBase *base, double V,
-                         double spin, PointForce *out) {
+                          double spin, PointForce *out) {
     const double sign = s == 0 ? 1.0 : -1.0;
     const double psi = RV(phi_3), phi = RV(phi_1);
     const double rz = s == 0 ? RV(rail_1_z) : RV(rail_2_z);
+    *out = (PointForce){{0, 0, 0}, {0, 0, 0}, 0, 0, 0, -1.0, 0.0, 0, {0, 0, 0, 0, 0, 0, 0, 0}};
+    if (!(out->present = geometry(s, p, cell, &out->g))) return;
+    const WheelGeometry *g = &out->g;
+    /* out-of-round wheels: a larger radius, a deeper approach (docs/effects.md) */
+    const double amplitude = RV(outOfRound_amplitude);
+    double dr = 0.0, dr_rate = 0.0;
+    if (amplitude != 0.0) {
+        const double order = IV(outOfRound_order), phase = s == 0 ? RV(outOfRound_phase_1) : RV(outOfRound_phase_2);
+        const double angle = order * RV(rotationAngle) + phase;
+        dr = amplitude * cos(angle);
+        dr_rate = -amplitude * order * spin * sin(angle);
+    }
+    /* the approach follows the rail as it is, its irregular base included */
+    out->gap = g->z_touch + dr - (RV(staticHeight) + RV(r_3) - rz);
+    if (!(out->gap > 0)) return;
+    const double sd = sin(g->delta), cd = cos(g->delta);
+    const double approach = out->approach = out->gap * cd;
+    if (!(approach > 0)) return; /* a contact angle past 90 deg, which no profile has: no force, as before */
     const double rail_v[3] = {0.0, s == 0 ? RV(rail_1_vy) : RV(rail_2_vy), s == 0 ? RV(rail_1_vz) : RV(rail_2_vz)};
-    WheelGeometry g;
-    *out = (PointForce){{0, 0, 0}, {0, 0, 0}, 0, 0, 0, -1.0};
-    if (!geometry(s, p, cell, &g)) return;
-    const double sd = sin(g.delta), cd = cos(g.delta);
     /* the lead follows the yaw against the rail's direction, which the alignment turns by its slope */
-    const double lead = sign * g.radius * (sd / cd) * (psi - base->vy / V);
-    const double lever[3] = {lead - psi * g.lever_y, g.lever_y, g.lever_z};
+    const double lead = sign * g->radius * (sd / cd) * (psi - base->vy / V);
+    const double lever[3] = {lead - psi * g->lever_y, g->lever_y, g->lever_z};
     for (int k = 0; k < 3; k++) out->lever[k] = lever[k];
     const double n[3] = {0.0, -sign * sd, cd}; /* from the rail into the wheel */
     const double t[3] = {0.0, cd, sign * sd};  /* lateral, in the contact plane */
@@ -201,29 +216,21 @@ static void contact_point(Instance *inst, int s, int p, const TableCell *cell, c
     double point_v[3];
     cross3(w, lever, point_v);
     point_v[0] += RV(v_1), point_v[1] += RV(v_2), point_v[2] += RV(v_3);
-    /* out-of-round wheels: a larger radius, a deeper approach (docs/effects.md) */
-    const double order = IV(outOfRound_order), phase = s == 0 ? RV(outOfRound_phase_1) : RV(outOfRound_phase_2);
-    const double angle = order * RV(rotationAngle) + phase;
-    const double dr = RV(outOfRound_amplitude) * cos(angle);
-    const double dr_rate = -RV(outOfRound_amplitude) * order * spin * sin(angle);
-    /* the approach and its rate follow the rail as it is, its irregular base included */
-    const double approach = (g.z_touch + dr - (RV(staticHeight) + RV(r_3) - rz)) * cd;
     const double gap_v[3] = {point_v[0], point_v[1] - rail_v[1], point_v[2] - rail_v[2]};
     const double approach_rate = -(gap_v[1] * n[1] + gap_v[2] * n[2]) + dr_rate * cd;
-    out->approach = approach;
     HertzShape shape;
     const double Ec = combined_modulus(inst);
-    if (!(approach > 0) || !hertz_shape(0.5 * g.kappa_roll, 0.5 * fmax(g.kappa_w + g.kappa_r, 1e-3), &shape))
-        return;
-    double N = hertz_stiffness(&shape, Ec) * approach * sqrt(approach) + RV(contactDamping) * approach_rate;
+    if (!hertz_shape(0.5 * g->kappa_roll, 0.5 * fmax(g->kappa_w + g->kappa_r, 1e-3), &shape)) return;
+    const double C = hertz_stiffness(&shape, Ec);
+    double N = C * approach * sqrt(approach) + RV(contactDamping) * approach_rate;
     if (!(N > 0)) return;
     HertzContact h;
-    hertz_axes(&shape, Ec, N, &h);
+    hertz_axes_of(&shape, Ec, N, C, &h);
     double c[3];
     kalker_coefficients(h.a / h.b, RV(poissonRatio), &c[0], &c[1], &c[2]);
     /* the material slip: the rail's base rate is the irregularity passing by, not a motion of the rail */
-    const double slip[3] = {point_v[0] + V - spin * g.radius,
-                            point_v[1] - spin * psi * g.radius - (rail_v[1] - base->vy),
+    const double slip[3] = {point_v[0] + V - spin * g->radius,
+                            point_v[1] - spin * psi * g->radius - (rail_v[1] - base->vy),
                             point_v[2] - spin * lead - (rail_v[2] - base->vz)};
     const double sx = slip[0] / V, sy = (slip[1] * t[1] + slip[2] * t[2]) / V;
     const double spin_creep = (RV(w_3) * cd + spin * (-sign * sd + phi * cd)) / V;
@@ -287,10 +294,13 @@ void unit_derivatives(Instance *inst) {
             if (pt[p].N > pt[main_point].N) main_point = p;
         }
         for (int k = 0; k < 3; k++) on_rail[s][k] = -f_wheel[k];
-        WheelGeometry g = {0, 0, 0, 0, 0, 0, 0, 0};
-        if (!geometry(s, main_point, &cell, &g)) geometry(s, 1 - main_point, &cell, &g);
-        const double report[9] = {N, f_wheel[2], f_wheel[1], Fx, Fy, g.delta, g.radius, pt[main_point].approach,
-                                  flangeN};
+        /* the reported point: the one that carries the wheel, else the tread (else the flange) where the table has
+         * it; the penetration is the carrying point's normal approach, negative while it is clear */
+        const PointForce *shown = pt[main_point].present ? &pt[main_point] : &pt[1 - main_point];
+        const WheelGeometry g = shown->g;
+        const PointForce *m = &pt[main_point];
+        const double penetration = !m->present ? -1.0 : m->gap > 0 ? m->approach : m->gap * cos(m->g.delta);
+        const double report[9] = {N, f_wheel[2], f_wheel[1], Fx, Fy, g.delta, g.radius, penetration, flangeN};
         for (int k = 0; k < 9; k++) inst->s.r[out[s][k]] = report[k];
     }
     const double m = RV(mass), Iy = RV(inertia_2);

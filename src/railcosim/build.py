@@ -433,7 +433,8 @@ def fmi_include_dir() -> Path:
 
 
 def compile_flags(sanitize: bool = False) -> list[str]:
-    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-fPIC", "-fvisibility=hidden"]
+    # -fno-math-errno: no unit reads errno, and sqrt becomes one instruction (the same correctly rounded value)
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-fPIC", "-fvisibility=hidden", "-fno-math-errno"]
     if sanitize:
         flags += ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
                   "-fno-sanitize-recover=all"]

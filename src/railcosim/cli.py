@@ -139,9 +139,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                              "--set simulation.macro_step_s=...")
         scenario = load_scenario(args.scenario, list(args.set or []) + _air_suspension_overrides(args))
         summary = run_scenario(scenario, args.out, show_progress=not args.quiet,
-                               monolithic_substeps=args.monolithic)
-    print(f"{summary['title']}: {summary['simulated_s']:.1f} s simulated in {summary['wall_s']:.1f} s; the "
-          f"co-simulation {summary['cosimulation_s']:.1f} s ({summary['realtime_factor']:.1f} x real time)")
+                               monolithic_substeps=args.monolithic, command_started=args.started)
+    print(f"{summary['title']}: {summary['simulated_s']:.1f} s simulated in {summary['end_to_end_s']:.1f} s end to "
+          f"end ({summary['realtime_factor_end_to_end']:.1f} x real time); the co-simulation "
+          f"{summary['cosimulation_s']:.1f} s ({summary['realtime_factor']:.1f} x real time)")
     print(f"  Sperling Wz vertical {summary['wz_vertical_mean']:.3f} ({summary['rating_vertical']}), "
           f"lateral {summary['wz_lateral_mean']:.3f} ({summary['rating_lateral']})"
           + (f"; EN 12299 N_MV {summary['n_mv_mean']:.2f} ({summary['rating_n_mv']})"
@@ -270,7 +271,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from .build import build_unit
     from .evaluation import Evaluator, FitnessCache, context_key
     from .genome import decode
-    from .optimize import GAConfig, run_ga
+    from .optimize import GAConfig, check_resume, run_ga
     from .paths import build_dir
     from .plots import plot_ga
     from .scenario import load_scenario
@@ -283,6 +284,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                       max_volume_l=args.max_reservoir_volume,
                       max_length_cm=None if args.max_pipe_length is None else args.max_pipe_length * 100,
                       context=context)
+    if args.resume and not args.pareto_volumes:
+        check_resume(config, args.out)
     cache = FitnessCache(build_dir() / "cache" / "fitness.sqlite", context)
     with Evaluator(args.scenario, overrides, cache, args.workers, args.scheduler) as evaluator, \
             tqdm(total=config.generations, desc="GA", unit="gen", disable=args.quiet) as bar:
@@ -645,7 +648,12 @@ def main(argv: list[str] | None = None, supervise: bool | None = None) -> int:
     and ``RAILCOSIM_SUPERVISE=0`` turns it off."""
     import os
     import signal
+    import time
 
+    from . import STARTED
+
+    # the end-to-end time of the console command counts from the package's import; a call from Python, from here
+    started = STARTED if argv is None else time.perf_counter()
     if supervise is None:
         supervise = argv is None and os.environ.get("RAILCOSIM_SUPERVISE", "1") != "0"
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -657,7 +665,7 @@ def main(argv: list[str] | None = None, supervise: bool | None = None) -> int:
     debug = "--debug" in argv  # before or after the command
     parser = build_parser()
     args = parser.parse_args([a for a in argv if a != "--debug"])
-    args.debug = debug
+    args.debug, args.started = debug, started
     if getattr(args, "force", False) and getattr(args, "out", None) is not None:
         from .results import allow_foreign
 

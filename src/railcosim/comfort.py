@@ -323,7 +323,7 @@ def _pyplot():
 def plot_psd(series: dict, path: str | Path, title: str, fmax: float | None = 30.0) -> Path:
     """PSD of accelerations, (m/s^2)^2/Hz on a log scale against frequency (Hz), one line per entry of
     series = {label: (f, psd)}, as the paper's Figs. 27, 30 and 35. fmax limits the frequency axis (None: all)."""
-    from .results import save_figure
+    from .results import fixed_layout, save_figure
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
@@ -345,8 +345,8 @@ def plot_psd(series: dict, path: str | Path, title: str, fmax: float | None = 30
     ax.grid(True, which="both", alpha=0.3)
     if series:
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    out = save_figure(fig, path)
+    fixed_layout(fig)
+    out = save_figure(fig, path, tight=False)
     plt.close(fig)
     return out
 
@@ -355,7 +355,7 @@ def plot_wz_route(route_by_label: dict, path: str | Path, title: str, speed_kmh:
     """Wz per window along the route (markers at the window centres) with each configuration's mean as a dashed
     line of the same colour, as the paper's Figs. 31 and 36; route_by_label = {label: RouteComfort}. With
     speed_kmh the axis is distance (km) instead of time (s). Table 8 thresholds in view are drawn faintly."""
-    from .results import save_figure
+    from .results import fixed_layout, save_figure
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
@@ -378,7 +378,7 @@ def plot_wz_route(route_by_label: dict, path: str | Path, title: str, speed_kmh:
     ax.grid(True, alpha=0.3)
     if route_by_label:
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    out = save_figure(fig, path)
+    fixed_layout(fig, left=0.65, top=0.6 if window else 0.4)
+    out = save_figure(fig, path, tight=False)
     plt.close(fig)
     return out

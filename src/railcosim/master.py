@@ -97,6 +97,7 @@ class Result:
     wall_s: float = 0.0
     steps: int = 0
     unit_s: float | None = None  # of wall_s, the time inside the units' fmi2DoStep (measured by the C kernel)
+    unit_s_by_instance: dict[str, float] | None = None  # that time per instance
     loop_s: float | None = None  # of wall_s, the stepping loop alone (C kernel or monolithic engine)
     stopped: str | None = None   # why the run ended before its stop time, when a unit asked to end it
 
@@ -604,9 +605,11 @@ class Master:
         self._exchange()
 
     def _result(self, times: np.ndarray, rows: int, started: float, steps: int) -> Result:
+        by = getattr(self, "unit_seconds", None)
         return Result(time=times[:rows].copy(),
                       values={n: self._rec[:rows, j].copy() for j, n in enumerate(self.record_names)},
-                      wall_s=_time.perf_counter() - started, steps=steps, unit_s=getattr(self, "unit_seconds", None),
+                      wall_s=_time.perf_counter() - started, steps=steps, unit_s=sum(by.values()) if by else None,
+                      unit_s_by_instance=by,
                       loop_s=getattr(self, "loop_seconds", None))
 
     def _free(self) -> None:

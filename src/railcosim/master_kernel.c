@@ -92,12 +92,13 @@ static int feed(Slot *s, const double *y, const double *y_t, const double *y_pre
     return 0;
 }
 
-/* seconds spent inside the units' fmi2DoStep, for the benchmark of the master's own cost */
-static int step(Slot *s, int linear, double t, double h, Failure *fail, double *in_units) {
+/* seconds spent inside the unit's fmi2DoStep (*in_unit, the slot's own), for the benchmark of the master's own
+ * cost and of each unit's */
+static int step(Slot *s, int linear, double t, double h, Failure *fail, double *in_unit) {
     enter(fail, CALL_DO_STEP, t);
     double started = now();
     int st = s->do_step(s->component, t, h, 1);
-    *in_units += now() - started;
+    *in_unit += now() - started;
     if (leave(fail, st)) return 1;
     if (linear && s->feedthrough && !s->interpolates && s->n_in > 0) {
         /* outputs that depend on the inputs belong to the inputs at t + h, not to the value held over the step */
@@ -116,7 +117,8 @@ static int outputs(Slot *s, double *y, double t, Failure *fail) {
 
 /* Steps first .. first + n - 1 of the run. Returns 0, or 1 with *fail filled (its slot, call, status, time).
  * sources: n_sources rows of the sources' values over the whole run (stride values each), written into y at
- * source_at; records: every record_every steps a row of record (n_columns values) at row record_row. */
+ * source_at; records: every record_every steps a row of record (n_columns values) at row record_row; in_units:
+ * n_slots sums of the seconds inside each slot's fmi2DoStep. */
 int railcosim_steps(Slot *slots, int n_slots, double *y, double *y_t, double *y_prev, int n_y, int jacobi,
                     int linear, double t0, double h, long first, long n, const double *sources, int n_sources,
                     const int *source_at, long stride, Recorder *recorders, int n_recorders, int record_every,
@@ -129,14 +131,14 @@ int railcosim_steps(Slot *slots, int n_slots, double *y, double *y_t, double *y_
             for (int k = 0; k < n_slots; k++)
                 if (fail->slot = k, feed(&slots[k], y, y_t, y_prev, linear, t, h, fail)) return 1;
             for (int k = 0; k < n_slots; k++)
-                if (fail->slot = k, step(&slots[k], linear, t, h, fail, in_units)) return 1;
+                if (fail->slot = k, step(&slots[k], linear, t, h, fail, &in_units[k])) return 1;
             for (int k = 0; k < n_slots; k++)
                 if (fail->slot = k, outputs(&slots[k], y, t + h, fail)) return 1;
         } else {
             for (int k = 0; k < n_slots; k++) {
                 fail->slot = k;
                 if (feed(&slots[k], y, y_t, y_prev, linear, t, h, fail)) return 1;
-                if (step(&slots[k], linear, t, h, fail, in_units)) return 1;
+                if (step(&slots[k], linear, t, h, fail, &in_units[k])) return 1;
                 if (outputs(&slots[k], y, t + h, fail)) return 1;
             }
         }

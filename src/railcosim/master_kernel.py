@@ -127,7 +127,7 @@ class Kernel:
         row_c = ctypes.c_long(row)
         failure = call_record()  # in memory shared with a supervising process, which names a unit that hangs
         note_kernel([f"unit '{s.name}' ({Path(s.unit.path).name})" for s in master.slots])
-        in_units = ctypes.c_double(0.0)
+        in_units = (ctypes.c_double * len(master.slots))()
         chunk = max(1, n_steps // 200)
         done = 0
         import time
@@ -141,9 +141,9 @@ class Kernel:
                 int(master.order == "jacobi"), int(master.extrapolation == "linear"), start_time, master.h, done, n,
                 ptr(sources, _D), len(source_at), ptr(source_at, _I), sources.shape[1] if sources.size else 0,
                 recorders_, len(master._recorders), master.record_every, ptr(record, _D), record.shape[1],
-                ctypes.byref(row_c), ctypes.byref(failure), ctypes.byref(in_units))
+                ctypes.byref(row_c), ctypes.byref(failure), in_units)
             master.loop_seconds += time.perf_counter() - started
-            master.unit_seconds = in_units.value
+            master.unit_seconds = {sl.name: in_units[k] for k, sl in enumerate(master.slots)}
             if status:
                 master._t = failure.time
                 slot = master.slots[failure.slot]

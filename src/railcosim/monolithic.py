@@ -1,7 +1,9 @@
 """The monolithic reference of a system of railcosim units: the same C physics, linked into one library, all
 states under one RK4 with the outputs exchanged to the inputs at every stage (monolithic.c).
 
-It is the co-simulation's best reference (no coupling error) and its speed floor (no FMI boundary in the loop).
+It is the co-simulation's best reference (no coupling error). It is not free of the FMI calls: at every RK4 stage
+it exchanges each unit's inputs and outputs through the unit's own fmi2SetReal and fmi2GetReal, called from C with
+no master in between.
 Use it as the master's engine: ``Master(system, h, engine=Monolithic(substeps=5))`` prepares, initialises and
 records as usual (the units' FMUs are initialised, then their FMU states are moved into the library's instances),
 and the engine integrates with the step ``h / substeps``.

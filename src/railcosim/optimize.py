@@ -23,7 +23,7 @@ import numpy as np
 from .genome import BITS, TABLE_10, decode, encode
 from .results import write_json
 
-__all__ = ["GAConfig", "run_ga", "run_pareto", "pareto_front", "fitness_of", "CheckpointError"]
+__all__ = ["GAConfig", "run_ga", "run_pareto", "pareto_front", "fitness_of", "CheckpointError", "check_resume"]
 
 
 class CheckpointError(RuntimeError):
@@ -155,6 +155,13 @@ def _say_what_is_replaced(out: Path) -> None:
     if done < planned:
         print(f"railcosim: {out} holds the checkpoint of an interrupted run ({done} of {planned} generations); "
               "this run starts anew and replaces it (--resume would have continued it)", file=sys.stderr)
+
+
+def check_resume(config: GAConfig, out_dir: str | Path) -> None:
+    """What ``--resume`` will read, read now: a checkpoint that cannot be resumed fails before any worker starts
+    (CheckpointError), not after the car is built and the workers are up."""
+    if (Path(out_dir) / "checkpoint.json").exists():
+        _load(Path(out_dir), config)
 
 
 def run_ga(config: GAConfig, out_dir: str | Path, evaluate_all: Callable[[list[str]], dict[str, dict]],

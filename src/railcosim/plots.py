@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
+from typing import Callable
 
 import matplotlib
 import numpy as np
@@ -10,9 +13,49 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .results import save_figure  # noqa: E402
+from .results import fixed_layout, save_figure  # noqa: E402
 
-__all__ = ["plot_rig", "plot_loops", "plot_series", "plot_ga", "ga_figure"]
+__all__ = ["plot_rig", "plot_loops", "plot_series", "plot_ga", "ga_figure", "render"]
+
+
+def render(jobs: list[tuple[Path, Callable[[], object]]]) -> list[Path]:
+    """Draw the figures of *jobs*, (the path it writes, a function that draws and writes it), in two processes
+    where the system can fork: drawing is most of what a run costs after its simulation, and it parallelises.
+    Returns the paths in order; a figure that fails fails the call, with its traceback on stderr."""
+    if len(jobs) < 2 or not hasattr(os, "fork"):
+        for _, draw in jobs:
+            draw()
+        return [path for path, _ in jobs]
+    theirs, mine = jobs[: len(jobs) // 2], jobs[len(jobs) // 2:]
+    sys.stdout.flush()
+    sys.stderr.flush()
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:  # the child draws its half and leaves without the parent's exit handlers
+        from .supervise import die_with_parent
+
+        die_with_parent(parent)  # a run killed while drawing leaves no child holding its folder's lock
+        code = 1
+        try:
+            for _, draw in theirs:
+                draw()
+            code = 0
+        except BaseException:
+            import traceback
+
+            traceback.print_exc()
+        finally:
+            sys.stderr.flush()
+            os._exit(code)
+    try:
+        for _, draw in mine:
+            draw()
+    finally:
+        _, status = os.waitpid(pid, 0)
+    if status != 0:
+        raise RuntimeError(f"drawing {', '.join(p.name for p, _ in theirs)} failed in a child process (its "
+                           "traceback is above)")
+    return [path for path, _ in jobs]
 
 
 def plot_rig(curves, path: str | Path, title: str, reference: list[dict] | None = None) -> Path:
@@ -77,8 +120,8 @@ def plot_series(result, names, path: str | Path, title: str, unit: str) -> Path:
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    out = save_figure(fig, path)
+    fixed_layout(fig, left=0.75)
+    out = save_figure(fig, path, tight=False)
     plt.close(fig)
     return out
 

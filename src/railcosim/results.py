@@ -69,12 +69,22 @@ def write_text(path: str | Path, text: str) -> Path:
     return atomic_write(path, text.encode())
 
 
-def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
+def save_figure(fig, path: str | Path, dpi: int = 120, tight: bool = True) -> Path:
+    """The figure, written whole or not at all. *tight*: cropped to what is drawn (``bbox_inches="tight"``, which
+    draws the figure twice); a figure laid out by `fixed_layout` needs no cropping."""
     import io
 
     buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight" if tight else None)
     return atomic_write(path, buf.getvalue())
+
+
+def fixed_layout(fig, left: float = 0.85, right: float = 0.2, bottom: float = 0.55, top: float = 0.4,
+                 hspace: float | None = None) -> None:
+    """Margins in inches, set once, for the figures of every run (simulate's): ``tight_layout`` and a tight
+    bounding box measure every tick label, which made the plots of a run cost more than its simulation."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, hspace=hspace)
 
 
 class OutputError(ValueError):

@@ -308,7 +308,7 @@ def plot_safety(time, values: dict, block: dict, path: str | Path, wheel: str | 
     """Y/Q (instantaneous and its 2 m sliding mean, with +-Nadal's limit) and Q/Q0 (with the lift-off line)
     against time (s) for *wheel*, by default the one with the largest |Y/Q|; two panels, one figure."""
     from .comfort import _pyplot
-    from .results import save_figure
+    from .results import fixed_layout, save_figure
 
     wheel = wheel or block["overall"]["max_abs_yq_wheel"] or next(iter(block["wheels"]))
     time = np.asarray(time, dtype=float)
@@ -341,7 +341,7 @@ def plot_safety(time, values: dict, block: dict, path: str | Path, wheel: str | 
         ax.axvspan(time[0], block["settle_s"], color="0.9", lw=0, label="settling" if ax is b else None)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
-    fig.subplots_adjust(hspace=0.12)
-    out = save_figure(fig, path)
+    fixed_layout(fig, left=0.75, hspace=0.12)
+    out = save_figure(fig, path, tight=False)
     plt.close(fig)
     return out

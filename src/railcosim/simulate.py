@@ -209,11 +209,11 @@ def _check_track(scenario: Scenario, t: dict) -> float:
 
 def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = True,
                  monolithic_substeps: int | None = None, fmus: dict[str, Path] | None = None,
-                 artifacts: bool = True) -> dict:
+                 artifacts: bool = True, command_started: float | None = None) -> dict:
     """Run the scenario's car and write its results; with *monolithic_substeps*, the monolithic reference (one RK4
     over all units' states, that many steps per macro step) instead of the co-simulation. *fmus* replaces units by
     name (e.g. a rebuilt ``AirSpring``). Without *artifacts* only ``summary.json`` is written (no time series,
-    plots or report: what a GA evaluation needs)."""
+    plots or report: what a GA evaluation needs). *command_started*: as for `run_vehicle`."""
     started = time.perf_counter()
     s = settings_of(scenario)
     speed = s.speed_kmh / 3.6
@@ -221,20 +221,28 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     from .vehicle import car_record
 
     check_memory(scenario, s, length, _check_track(scenario, dict(scenario.get("track") or {})), len(car_record()))
+    phases = {"start_up_s": started - command_started if command_started else 0.0}
     track = track_of(scenario, length)
+    phases["track_s"] = time.perf_counter() - started
     vehicle = vehicle_system(scenario, s.duration_s, track, fmus)
+    phases["vehicle_s"] = time.perf_counter() - started - phases["track_s"]
     about = {"scenario": str(scenario.path), "title": scenario.get("title", scenario.path.stem),
              "air_spring": dict(scenario.get("air_spring") or {}), "effects": dict(scenario.get("effects") or {})}
-    return run_vehicle(vehicle, s, about, out_dir, show_progress, monolithic_substeps, artifacts, started)
+    return run_vehicle(vehicle, s, about, out_dir, show_progress, monolithic_substeps, artifacts, started,
+                       command_started, phases)
 
 
 def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path, show_progress: bool = True,
-                monolithic_substeps: int | None = None, artifacts: bool = True, started: float | None = None) -> dict:
+                monolithic_substeps: int | None = None, artifacts: bool = True, started: float | None = None,
+                command_started: float | None = None, phases: dict | None = None) -> dict:
     """Run an assembled car (from a scenario, or from an SSP package) and write its results as ``run_scenario``
-    does; *about* gives the summary's ``scenario``, ``title`` and ``air_spring``."""
+    does; *about* gives the summary's ``scenario``, ``title`` and ``air_spring``; *command_started*
+    (``time.perf_counter()``) is when the command began, for its end-to-end time; *phases*: the seconds of what
+    came before (the summary's ``phases_s``)."""
     from tqdm import tqdm
 
     started = time.perf_counter() if started is None else started
+    phases = dict(phases or {})
     out_dir = Path(out_dir)
     for note in recover(out_dir):  # a run into out_dir killed before: say what was found
         print(f"railcosim: {note}", file=sys.stderr)
@@ -251,17 +259,31 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
         def progress(t: float) -> None:
             bar.update(round(t, 3) - bar.n)
 
+        prefetch = _prefetch(EVALUATION_MODULES) if artifacts else None
         try:
             result = master.run(s.duration_s, progress=progress)
         except SimulationError as e:
             failure, result = e, e.result
+        finally:
+            if prefetch is not None:
+                prefetch.join()
     loop_s, unit_s, stepping_s = result.wall_s, result.unit_s, result.loop_s
+    phases["units_set_up_s"] = loop_s - (stepping_s or 0.0)  # instances, initialisation, the track's histories
+    phases["stepping_s"] = stepping_s or loop_s
+    by_unit = None
+    if result.unit_s_by_instance:  # the instances' times summed per unit (the FMU's model name)
+        by_unit = {}
+        for c in vehicle.system.components:
+            name = Path(c.fmu).stem
+            by_unit[name] = by_unit.get(name, 0.0) + result.unit_s_by_instance.get(c.name, 0.0)
     series = {"time_s": result.time, **result.values, **safety.ratio_series(result.values)}
     # everything goes to out_dir.partial and replaces out_dir when complete (results.ResultFolder)
     results = ResultFolder(out_dir, quiet=True)
     with results as folder:
         if artifacts or failure is not None:
+            written = time.perf_counter()
             write_text(folder / "timeseries.csv", _csv(series))
+            phases["timeseries_csv_s"] = time.perf_counter() - written
         if failure is not None:  # a complete report of the failed run: where it stopped, and why
             # the safety figures up to the failure too: a run that diverges has often climbed a flange first
             safe = _safety(result, vehicle, s) if result.time.size > 1 else None
@@ -272,22 +294,62 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
                 _print_warnings(safe)
             raise failure
         return _finish(about, s, result, vehicle, folder, artifacts, monolithic_substeps, started,
-                       (loop_s, unit_s, stepping_s))
+                       (loop_s, unit_s, stepping_s, by_unit), command_started, phases)
+
+
+EVALUATION_MODULES = ("scipy.signal", "railcosim.plots", "railcosim.en12299")
+"""What a run imports after its loop (the spectra, the figures): a second or more. (Imported during the set-up
+instead, they slowed it by as much: the set-up holds the GIL.)"""
+
+
+def _prefetch(modules: tuple[str, ...]):
+    """A thread that imports *modules* while the master's C loop, which releases the GIL, runs the car; joined
+    when the loop ends, before anything forks. Import errors are left to the import that needs the
+    module."""
+    import importlib
+    import threading
+
+    # the loop comes back for the GIL between its chunks: a short switch interval keeps its wait short
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(min(interval, 1e-4))
+
+    def load():
+        try:
+            for name in modules:
+                try:
+                    importlib.import_module(name)
+                except Exception:
+                    pass
+        finally:
+            sys.setswitchinterval(interval)
+
+    thread = threading.Thread(target=load, name="railcosim-prefetch", daemon=True)
+    thread.start()
+    return thread
 
 
 def _finish(about, s, result, vehicle, out_dir: Path, artifacts: bool, monolithic_substeps, started: float,
-            times: tuple) -> dict:
-    loop_s, unit_s, stepping_s = times
-    summary = _evaluate(about, s, result, vehicle, out_dir, artifacts)
+            times: tuple, command_started: float | None, phases: dict) -> dict:
+    loop_s, unit_s, stepping_s, by_unit = times
+    summary = _evaluate(about, s, result, vehicle, out_dir, artifacts, phases)
     summary["engine"] = f"monolithic, RK4 at {s.macro_step_s / monolithic_substeps:g} s" if monolithic_substeps \
         else "co-simulation"
     summary["wall_s"] = time.perf_counter() - started
     summary["cosimulation_s"] = loop_s  # the master's run alone, without building, track and evaluation
     summary["units_s"] = unit_s         # of that, inside the units' fmi2DoStep (None with the Python loop)
+    summary["units_s_by_unit"] = by_unit  # that time per unit (all its instances)
     summary["stepping_s"] = stepping_s  # of that, the stepping loop alone (C kernel or monolithic engine)
     summary["realtime_factor"] = s.duration_s / loop_s
+    summary["realtime_factor_loop"] = s.duration_s / stepping_s if stepping_s else None
     if artifacts:
+        reported = time.perf_counter()
         _report(out_dir, summary)
+        phases["report_s"] = time.perf_counter() - reported
+    summary["phases_s"] = phases  # where the end-to-end time went
+    # what the user waited for: the command's imports, set-up, run, evaluation and files (from a call in Python,
+    # the call's wall time)
+    summary["end_to_end_s"] = time.perf_counter() - (command_started or started)
+    summary["realtime_factor_end_to_end"] = s.duration_s / summary["end_to_end_s"]
     write_json(out_dir / "summary.json", summary)
     if artifacts:  # a run of the car for its results (not a GA evaluation): say where it left the physical range
         _print_warnings(summary.get("safety"))
@@ -301,20 +363,24 @@ def _print_warnings(block: dict | None) -> None:
 
 
 def _csv(series: dict[str, np.ndarray]) -> str:
+    """The time series as CSV, a column per entry, each value to 9 significant digits (a row formatted by one
+    '%' of the whole row: twice as fast as a value at a time)."""
     out = io.StringIO()
-    w = csv.writer(out, lineterminator="\n")
     names = list(series)
-    w.writerow(names)
-    for row in zip(*(series[n] for n in names)):
-        w.writerow([f"{v:.9g}" for v in row])
+    csv.writer(out, lineterminator="\n").writerow(names)
+    row = ",".join(["%.9g"] * len(names))
+    rows = np.column_stack([np.asarray(series[n], dtype=float) for n in names]).tolist() if names else []
+    for r in rows:
+        out.write(row % tuple(r))
+        out.write("\n")
     return out.getvalue()
 
 
-def _evaluate(about: dict, s: SimulationSettings, result, vehicle, out_dir: Path, artifacts: bool) -> dict:
-    from .comfort import plot_psd, plot_wz_route
+def _evaluate(about: dict, s: SimulationSettings, result, vehicle, out_dir: Path, artifacts: bool,
+              phases: dict) -> dict:
     from .en12299 import NMV_BLOCK_S, iso2631_comfort, mean_comfort, nmv_scale
-    from .plots import plot_series
 
+    evaluated = time.perf_counter()
     fs = 1.0 / s.output_interval_s
     keep = result.time >= s.settle_s
     comfort = {}
@@ -350,20 +416,36 @@ def _evaluate(about: dict, s: SimulationSettings, result, vehicle, out_dir: Path
     f_c, p_c = psd[SENSORS["carbody_front_z"][1]]
     band = (f_c >= 0.3) & (f_c <= 5.0)
     bounce_hz = float(f_c[band][np.argmax(p_c[band])])
-    plots = [] if not artifacts else [
-             plot_psd(psd, out_dir / "psd_vertical.png", "Vertical acceleration PSD (Fig. 27)").name,
-             plot_psd(psd_lateral, out_dir / "psd_lateral.png", "Lateral acceleration PSD").name,
-             plot_wz_route({n: routes_v[n] for n in FLOOR}, out_dir / "wz_vertical.png",
-                           "Sperling index Wz along the route, vertical (after the settling)", s.speed_kmh).name,
-             plot_wz_route({n: routes_l[n] for n in FLOOR}, out_dir / "wz_lateral.png",
-                           "Sperling index Wz along the route, lateral (after the settling)", s.speed_kmh).name,
-             plot_series(result, [SENSORS[n + "_z"][0] for n in FLOOR], out_dir / "carbody_vertical.png",
-                         "Carbody floor vertical acceleration", "m/s2").name]
     loads = sum(result[f"wheelset{k}.wheel[{w}].Q"][0] for k in WHEELSETS for w in (1, 2))
     safe = _safety(result, vehicle, s)
-    if artifacts and safe is not None:
-        safe["plot"] = safety.plot_safety(result.time, result.values, safe, out_dir / "safety.png").name
-        plots.append(safe["plot"])
+    phases["evaluation_s"] = time.perf_counter() - evaluated
+    plots = []
+    if artifacts:
+        from functools import partial
+
+        from .comfort import plot_psd, plot_wz_route
+        from .plots import plot_series, render
+
+        to = {name: out_dir / f"{name}.png" for name in ("psd_vertical", "psd_lateral", "wz_vertical", "wz_lateral",
+                                                       "carbody_vertical", "safety")}
+        jobs = [(to["psd_vertical"], partial(plot_psd, psd, to["psd_vertical"], "Vertical acceleration PSD (Fig. 27)")),
+                (to["psd_lateral"], partial(plot_psd, psd_lateral, to["psd_lateral"], "Lateral acceleration PSD")),
+                (to["wz_vertical"], partial(plot_wz_route, {n: routes_v[n] for n in FLOOR}, to["wz_vertical"],
+                                            "Sperling index Wz along the route, vertical (after the settling)",
+                                            s.speed_kmh)),
+                (to["wz_lateral"], partial(plot_wz_route, {n: routes_l[n] for n in FLOOR}, to["wz_lateral"],
+                                           "Sperling index Wz along the route, lateral (after the settling)",
+                                           s.speed_kmh)),
+                (to["carbody_vertical"], partial(plot_series, result, [SENSORS[n + "_z"][0] for n in FLOOR],
+                                                 to["carbody_vertical"], "Carbody floor vertical acceleration",
+                                                 "m/s2"))]
+        if safe is not None:
+            jobs.append((to["safety"], partial(safety.plot_safety, result.time, result.values, safe, to["safety"])))
+        drawn = time.perf_counter()
+        plots = [p.name for p in render(jobs)]
+        phases["plots_s"] = time.perf_counter() - drawn
+        if safe is not None:
+            safe["plot"] = plots[-1]
     return {
         "scenario": about["scenario"], "title": about["title"],
         "speed_kmh": s.speed_kmh, "simulated_s": float(result.time[-1]), "macro_step_s": s.macro_step_s,

@@ -10,7 +10,8 @@ record it is given: a few stores per call). So when the child
 - sits in one unit call longer than the bound (``--call-timeout``), the parent stops it and says which call hung.
 
 Either way the parent removes what the child left: its private temporary folder (where the units were unpacked)
-and the partial result of its output folder, whose lock the OS has freed. A unit cannot run code in the parent:
+and the partial result of its output folder, whose lock the OS has freed. A command killed from outside (SIGKILL,
+which it cannot pass on) takes its child with it (``die_with_parent``), and the child its figure drawer. A unit cannot run code in the parent:
 the parent never loads one. Units: seconds.
 """
 
@@ -27,7 +28,8 @@ import time
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["CallRecord", "call_record", "note_kernel", "note_call", "end_call", "run_supervised", "CALLS"]
+__all__ = ["CallRecord", "call_record", "note_kernel", "note_call", "end_call", "run_supervised", "CALLS",
+           "die_with_parent"]
 
 CALLS = {1: "fmi2SetReal", 2: "fmi2SetRealInputDerivatives", 3: "fmi2DoStep", 4: "fmi2GetReal",
          5: "fmi2GetReal (record)"}  # the C kernel's call codes (master_kernel.c)
@@ -95,6 +97,21 @@ def _signal_name(sig: int) -> str:
         return f"signal {sig}"
 
 
+def die_with_parent(parent: int) -> None:
+    """In a forked child: end it (SIGKILL) when *parent* ends, as the work of a command killed from outside must
+    (Linux's PR_SET_PDEATHSIG; elsewhere nothing). Without it the child would go on writing into the output folder
+    and hold its lock, and the next run into the folder would be refused."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent ended before the request took effect
+        os._exit(1)
+
+
 def run_supervised(work: Callable[[], int], command: str, out: Path | None = None,
                    call_timeout: float = DEFAULT_CALL_TIMEOUT_S) -> int:
     """Run *work* (returns an exit code) in a child process and watch it; the exit code of the command.
@@ -106,8 +123,10 @@ def run_supervised(work: Callable[[], int], command: str, out: Path | None = Non
     private_tmp = tempfile.mkdtemp(prefix="railcosim-run-")
     sys.stdout.flush()
     sys.stderr.flush()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the child: do the work, run the exit handlers, say it finished
+        die_with_parent(parent)
         os.environ["TMPDIR"] = private_tmp
         tempfile.tempdir = private_tmp
         _SHARED = shared
