@@ -112,7 +112,9 @@ def unit_at(rev: str, out_dir: Path) -> Path:
         code = ("import sys; sys.path.insert(0, 'src'); from railcosim.build import build_unit; "
                 f"print(build_unit('TrackContact', {str(out_dir / rev)!r}))")
         built = subprocess.run([sys.executable, "-c", code], cwd=tree, check=True, capture_output=True, text=True,
-                               env={**os.environ, "PYTHONPATH": str(tree / "src")})
+                               env={**{k: v for k, v in os.environ.items()
+                                       if k not in ("RAILCOSIM_ROOT", "RAILCOSIM_BUILD")},
+                                    "PYTHONPATH": str(tree / "src")})
         return Path(built.stdout.strip().splitlines()[-1])
     finally:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], capture_output=True)
@@ -243,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
             for _ in range(args.repeat):  # interleaved, so that a load on the machine weighs on both alike
                 for key, fmu in (("today", None), (args.against, old_fmu)):
                     s = in_car(fmu, args.duration)
-                    car[key].append(s["units_s_by_unit"]["TrackContact"] / s["simulated_s"])
+                    car[key].append(s["units_s_by_unit"]["TrackContact"] / s["simulated_s"])  # the model's name
             car = {k: 1e3 * statistics.median(v) for k, v in car.items()}
             out["in_car_ms_per_simulated_s"] = car
             out["in_car_speedup"] = car[args.against] / car["today"]

@@ -278,6 +278,18 @@ def test_figures_drawn_in_two_processes_are_all_written_or_the_call_fails(tmp_pa
         raise ValueError("no data")
 
     bad = tmp_path / "bad.png"
-    with pytest.raises(RuntimeError, match="bad.png"):
+    with pytest.raises(RuntimeError, match="bad.png failed: ValueError: no data"):
         render([(bad, broken), (tmp_path / "good.png", partial(plot_psd, series, tmp_path / "good.png", "good"))])
     assert not bad.exists()
+
+    def full_disk():
+        import errno
+
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    # an OSError comes back as one, with its errno: the result folder's "disk is full" message needs it
+    with pytest.raises(OSError, match="bad.png") as raised:
+        render([(bad, full_disk), (tmp_path / "good.png", partial(plot_psd, series, tmp_path / "good.png", "good"))])
+    import errno
+
+    assert raised.value.errno == errno.ENOSPC

@@ -123,7 +123,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         if args.set or args.monolithic or _air_suspension_overrides(args):
             raise ValueError(f"{args.scenario}: an SSP package runs as it is; --set, --monolithic and the air "
                              "suspension flags apply to scenario files (--step sets its macro step)")
-        summary = run_ssp(args.scenario, args.out, show_progress=not args.quiet, step_s=args.step)
+        summary = run_ssp(args.scenario, args.out, show_progress=not args.quiet, step_s=args.step,
+                          command_started=args.started)
         if "wz_vertical_mean" not in summary:
             print(f"{summary['title']}: {summary['start_s']:g} to {summary['simulated_s']:g} s simulated in "
                   f"{summary['wall_s']:.1f} s, macro step {summary['macro_step_s']:g} s")

@@ -98,6 +98,7 @@ class Result:
     steps: int = 0
     unit_s: float | None = None  # of wall_s, the time inside the units' fmi2DoStep (measured by the C kernel)
     unit_s_by_instance: dict[str, float] | None = None  # that time per instance
+    unit_models: dict[str, str] | None = None  # each instance's unit (its model name)
     loop_s: float | None = None  # of wall_s, the stepping loop alone (C kernel or monolithic engine)
     stopped: str | None = None   # why the run ended before its stop time, when a unit asked to end it
 
@@ -609,7 +610,7 @@ class Master:
         return Result(time=times[:rows].copy(),
                       values={n: self._rec[:rows, j].copy() for j, n in enumerate(self.record_names)},
                       wall_s=_time.perf_counter() - started, steps=steps, unit_s=sum(by.values()) if by else None,
-                      unit_s_by_instance=by,
+                      unit_s_by_instance=by, unit_models=getattr(self, "unit_models", None),
                       loop_s=getattr(self, "loop_seconds", None))
 
     def _free(self) -> None:

@@ -128,6 +128,7 @@ class Kernel:
         failure = call_record()  # in memory shared with a supervising process, which names a unit that hangs
         note_kernel([f"unit '{s.name}' ({Path(s.unit.path).name})" for s in master.slots])
         in_units = (ctypes.c_double * len(master.slots))()
+        master.unit_models = {sl.name: sl.unit.model_description.modelName for sl in master.slots}
         chunk = max(1, n_steps // 200)
         done = 0
         import time

@@ -20,42 +20,88 @@ __all__ = ["plot_rig", "plot_loops", "plot_series", "plot_ga", "ga_figure", "ren
 
 def render(jobs: list[tuple[Path, Callable[[], object]]]) -> list[Path]:
     """Draw the figures of *jobs*, (the path it writes, a function that draws and writes it), in two processes
-    where the system can fork: drawing is most of what a run costs after its simulation, and it parallelises.
-    Returns the paths in order; a figure that fails fails the call, with its traceback on stderr."""
-    if len(jobs) < 2 or not hasattr(os, "fork"):
+    where that is safe (Linux, no other thread in this process): drawing is most of what a run costs after its
+    simulation, and it parallelises. Returns the paths in order. A figure that fails fails the call: its error
+    comes back from the child (an OSError as an OSError, a full disk included), and a call that fails or is
+    interrupted takes the child down with it before it returns."""
+    import threading
+
+    if len(jobs) < 2 or not sys.platform.startswith("linux") or threading.active_count() > 1:
         for _, draw in jobs:
             draw()
         return [path for path, _ in jobs]
     theirs, mine = jobs[: len(jobs) // 2], jobs[len(jobs) // 2:]
-    sys.stdout.flush()
-    sys.stderr.flush()
-    parent = os.getpid()
-    pid = os.fork()
-    if pid == 0:  # the child draws its half and leaves without the parent's exit handlers
-        from .supervise import die_with_parent
-
-        die_with_parent(parent)  # a run killed while drawing leaves no child holding its folder's lock
-        code = 1
+    for stream in (sys.stdout, sys.stderr):
         try:
-            for _, draw in theirs:
-                draw()
-            code = 0
-        except BaseException:
-            import traceback
+            stream.flush()
+        except (AttributeError, OSError, ValueError):  # a closed or absent stream
+            pass
+    parent = os.getpid()
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child draws its half, says how it went through the pipe, and leaves at once
+        try:
+            os.close(read_end)
+            from .supervise import die_with_parent
 
-            traceback.print_exc()
+            die_with_parent(parent)  # a run killed while drawing leaves no child holding its folder's lock
+            message = b""
+            try:
+                for _, draw in theirs:
+                    draw()
+            except BaseException as e:
+                import traceback
+
+                errno = getattr(e, "errno", None) if isinstance(e, OSError) else None
+                message = (f"{errno if errno is not None else ''}\n{type(e).__name__}: {e}\n"
+                           + traceback.format_exc()).encode(errors="replace")
+            os.write(write_end, message or b"ok")
         finally:
-            sys.stderr.flush()
-            os._exit(code)
+            os._exit(0)
+    os.close(write_end)
     try:
         for _, draw in mine:
             draw()
+    except BaseException:
+        _end(pid)
+        os.close(read_end)
+        raise
+    try:
+        with os.fdopen(read_end, "rb") as f:
+            said = f.read()
     finally:
-        _, status = os.waitpid(pid, 0)
-    if status != 0:
-        raise RuntimeError(f"drawing {', '.join(p.name for p, _ in theirs)} failed in a child process (its "
-                           "traceback is above)")
+        _end(pid, kill=False)
+    if said != b"ok":
+        errno, _, rest = said.decode(errors="replace").partition("\n")
+        what = rest.splitlines()[0] if rest else "the child ended without a word"
+        names = ", ".join(p.name for p, _ in theirs)
+        if errno:
+            raise OSError(int(errno), f"drawing {names}: {what}")
+        raise RuntimeError(f"drawing {names} failed: {what}\n{rest}")
     return [path for path, _ in jobs]
+
+
+def _end(pid: int, kill: bool = True) -> None:
+    """Reap the drawing child, killed first unless *kill* is false. A signal whose handler raises while we wait
+    (SIGTERM, Ctrl-C) kills the child, which is reaped, and then goes on up."""
+    import signal
+
+    interrupted = None
+    while True:
+        if kill:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        try:
+            os.waitpid(pid, 0)
+            break
+        except ChildProcessError:
+            break
+        except BaseException as e:
+            interrupted, kill = interrupted or e, True
+    if interrupted is not None:
+        raise interrupted
 
 
 def plot_rig(curves, path: str | Path, title: str, reference: list[dict] | None = None) -> Path:

@@ -241,6 +241,7 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
     came before (the summary's ``phases_s``)."""
     from tqdm import tqdm
 
+    tqdm.monitor_interval = 0  # no monitor thread: the figures are drawn in a forked child only without threads
     started = time.perf_counter() if started is None else started
     phases = dict(phases or {})
     out_dir = Path(out_dir)
@@ -259,23 +260,22 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
         def progress(t: float) -> None:
             bar.update(round(t, 3) - bar.n)
 
-        prefetch = _prefetch(EVALUATION_MODULES) if artifacts else None
         try:
             result = master.run(s.duration_s, progress=progress)
         except SimulationError as e:
             failure, result = e, e.result
-        finally:
-            if prefetch is not None:
-                prefetch.join()
     loop_s, unit_s, stepping_s = result.wall_s, result.unit_s, result.loop_s
-    phases["units_set_up_s"] = loop_s - (stepping_s or 0.0)  # instances, initialisation, the track's histories
-    phases["stepping_s"] = stepping_s or loop_s
+    if stepping_s is not None:
+        phases["units_set_up_s"] = loop_s - stepping_s  # instances, initialisation, the track's histories
+        phases["stepping_s"] = stepping_s
+    else:  # the master's Python loop times its run whole
+        phases["master_run_s"] = loop_s
     by_unit = None
-    if result.unit_s_by_instance:  # the instances' times summed per unit (the FMU's model name)
+    if result.unit_s_by_instance:  # the instances' times summed per unit, by the unit's model name
         by_unit = {}
-        for c in vehicle.system.components:
-            name = Path(c.fmu).stem
-            by_unit[name] = by_unit.get(name, 0.0) + result.unit_s_by_instance.get(c.name, 0.0)
+        for instance, seconds in result.unit_s_by_instance.items():
+            name = (result.unit_models or {}).get(instance, instance)
+            by_unit[name] = by_unit.get(name, 0.0) + seconds
     series = {"time_s": result.time, **result.values, **safety.ratio_series(result.values)}
     # everything goes to out_dir.partial and replaces out_dir when complete (results.ResultFolder)
     results = ResultFolder(out_dir, quiet=True)
@@ -295,37 +295,6 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
             raise failure
         return _finish(about, s, result, vehicle, folder, artifacts, monolithic_substeps, started,
                        (loop_s, unit_s, stepping_s, by_unit), command_started, phases)
-
-
-EVALUATION_MODULES = ("scipy.signal", "railcosim.plots", "railcosim.en12299")
-"""What a run imports after its loop (the spectra, the figures): a second or more. (Imported during the set-up
-instead, they slowed it by as much: the set-up holds the GIL.)"""
-
-
-def _prefetch(modules: tuple[str, ...]):
-    """A thread that imports *modules* while the master's C loop, which releases the GIL, runs the car; joined
-    when the loop ends, before anything forks. Import errors are left to the import that needs the
-    module."""
-    import importlib
-    import threading
-
-    # the loop comes back for the GIL between its chunks: a short switch interval keeps its wait short
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(min(interval, 1e-4))
-
-    def load():
-        try:
-            for name in modules:
-                try:
-                    importlib.import_module(name)
-                except Exception:
-                    pass
-        finally:
-            sys.setswitchinterval(interval)
-
-    thread = threading.Thread(target=load, name="railcosim-prefetch", daemon=True)
-    thread.start()
-    return thread
 
 
 def _finish(about, s, result, vehicle, out_dir: Path, artifacts: bool, monolithic_substeps, started: float,
@@ -364,15 +333,17 @@ def _print_warnings(block: dict | None) -> None:
 
 def _csv(series: dict[str, np.ndarray]) -> str:
     """The time series as CSV, a column per entry, each value to 9 significant digits (a row formatted by one
-    '%' of the whole row: twice as fast as a value at a time)."""
+    '%' of the whole row: twice as fast as a value at a time; the rows taken as Python floats a block at a time,
+    not all at once)."""
     out = io.StringIO()
     names = list(series)
     csv.writer(out, lineterminator="\n").writerow(names)
     row = ",".join(["%.9g"] * len(names))
-    rows = np.column_stack([np.asarray(series[n], dtype=float) for n in names]).tolist() if names else []
-    for r in rows:
-        out.write(row % tuple(r))
-        out.write("\n")
+    table = np.column_stack([np.asarray(series[n], dtype=float) for n in names]) if names else np.empty((0, 0))
+    for start in range(0, table.shape[0], 4096):
+        for r in table[start:start + 4096].tolist():
+            out.write(row % tuple(r))
+            out.write("\n")
     return out.getvalue()
 
 

@@ -423,7 +423,8 @@ def _settings(root, path: Path):
 
 # ------------------------------------------------------------------------------------------------------------- run
 
-def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, step_s: float | None = None) -> dict:
+def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, step_s: float | None = None,
+            command_started: float | None = None) -> dict:
     """Run an SSP package and write its results. Our car (the track and the sensors' instances present) gets the
     full ride-comfort evaluation of ``simulate.run_scenario``; any other system every output of its components
     (Real, Integer, Boolean) as a time series (``timeseries.csv``) and ``summary.json`` with their final values,
@@ -454,7 +455,8 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, s
             vehicle = Vehicle(system=car.system, record=car_record(), speed=car.placement.speed, offsets=offsets,
                               track_source=car.track_source, track=car.track, placement=car.placement)
             about = {"scenario": str(path), "title": title, "air_spring": car.air_spring}
-            return run_vehicle(vehicle, s, about, out_dir, show_progress, started=started)
+            return run_vehicle(vehicle, s, about, out_dir, show_progress, started=started,
+                               command_started=command_started)
         for note in recover(out_dir):
             print(f"railcosim: {note}", file=sys.stderr)
         outputs, unrecorded = _outputs(car.system.components)
