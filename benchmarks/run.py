@@ -114,11 +114,9 @@ def _plain_loop():
     return lib
 
 
-def _address(function) -> ctypes.c_void_p:
-    return ctypes.c_void_p(ctypes.cast(function, ctypes.c_void_p).value)
-
-
 def _loop(lib, u, in_vr, n_in, values, out_vr, n_out, outputs, n: int, h: float, t0: float = 0.0) -> float:
+    from railcosim.master_kernel import _address  # a function's address, as the kernel takes it
+
     d = u._dll
     def p(a):
         return None if a is None else ctypes.cast(a, ctypes.c_void_p)
