@@ -1,8 +1,11 @@
 """Which hidden effects the diagnosis finds: truth models beyond the test suite's, each with one effect, sensor
-noise (3 %, 5 % in the bending case) and mismatches (carbody 2 % lighter, primary 3 % stiffer), diagnosed against the flagship (or the model the
-case names). Prints one row per case: the baseline error, what was claimed, with what, and the error left.
+noise (3 %, 5 % in the bending case) and mismatches (carbody 2 % lighter, primary 3 % stiffer), diagnosed against the
+flagship (or the model the case names); and controls, with parameters off and no effect, where nothing may be
+claimed and the recalibrated null should name the parameter. Prints one row per case and noise seed: the baseline
+and null errors, the parameter findings, what was claimed, with what, the error left, and whether that is what the
+truth holds.
 
-    python benchmarks/hidden_effects.py [CASE ...] [--out FILE]
+    python benchmarks/hidden_effects.py [CASE ...] [--seeds N] [--out FILE]
 
 An effect smaller than what the mismatches and the noise leave is not claimed, and should not be: the table says
 which ones are, on this car and track (docs/measurements.md).
@@ -19,58 +22,87 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 MAP = ROOT / "scenarios" / "measured-80kmh.toml"
 MISMATCH = '[carbody]\nmass = 32480.0\n[bogie]\n"primary.kz" = 703000.0\n'
-# name: (the model's own tables, the hidden effect, speeds in km/h, record length in s, noise)
+_DAMPER = {"a1": 61375.0, "a2": 18221.0, "b2": 2157.7, "a3": 14143.0, "b3": -2361.6}  # the Bogie unit's law
+
+
+def _dampers(factor: float) -> str:
+    """The secondary dampers' law scaled by *factor*, as lines of the [bogie] table (after MISMATCH's)."""
+    return "".join(f'"secondaryDamper.{n}" = {factor * v!r}\n' for n, v in _DAMPER.items())
+
+
+# name: (the model's own tables, the hidden effect, speeds in km/h, record length in s, noise, what the truth adds
+# to MISMATCH's tables, what the diagnosis should say: the effect, or None for a control, and the factor a control
+# should name)
 CASES = {
-    "bending 7.5 Hz at 100 km/h": ("", 'carbody_bending = { frequency = "7.5 Hz", damping = 0.06 }', [100], 30.0, 0.05),
+    "bending 7.5 Hz at 100 km/h": ("", 'carbody_bending = { frequency = "7.5 Hz", damping = 0.06 }', [100], 30.0, 0.05,
+                                   "", "carbody_bending", None),
     "eccentric wheels 0.25 mm": ("", 'wheel_out_of_roundness = { order = 1, amplitude = "0.25 mm" }', [80], 20.0,
-                                 0.03),
-    "blow-off against Table 3's": ("", "damper_blowoff = { knee_velocity = 0.12, ratio = 0.15 }", [80], 20.0, 0.03),
-    "lateral buffer 3 mm": ("", 'lateral_buffer = { gap = "3 mm", force_factor = 3.0 }', [80], 20.0, 0.03),
-    "lateral buffer 6 mm": ("", 'lateral_buffer = { gap = "6 mm", force_factor = 2.0 }', [80], 20.0, 0.03),
-    "pipe flow against a plain spring, 40 s": ("[air_spring]\npipeFlow = false\n", None, [80], 40.0, 0.03),
+                                 0.03, "", "wheel_out_of_roundness", None),
+    "blow-off against Table 3's": ("", "damper_blowoff = { knee_velocity = 0.12, ratio = 0.15 }", [80], 20.0, 0.03,
+                                   "", "damper_blowoff", None),
+    "lateral buffer 3 mm": ("", 'lateral_buffer = { gap = "3 mm", force_factor = 3.0 }', [80], 20.0, 0.03, "",
+                            "lateral_buffer", None),
+    "lateral buffer 6 mm": ("", 'lateral_buffer = { gap = "6 mm", force_factor = 2.0 }', [80], 20.0, 0.03, "",
+                            "lateral_buffer", None),
+    "pipe flow against a plain spring, 40 s": ("[air_spring]\npipeFlow = false\n", None, [80], 40.0, 0.03, "",
+                                               "air_spring_flow", None),
     # the suite's case (tests/test_diagnose.py), there against the bending mode alone, here the whole catalogue
     "out-of-round order 4, 0.15 mm, at 80 and 56 km/h": ("", 'wheel_out_of_roundness = { order = 4, amplitude = '
                                                           '"0.15 mm", phase_1 = 0.7, phase_2 = -1.9 }', [80, 56],
-                                                          20.0, 0.03),
+                                                          20.0, 0.03, "", "wheel_out_of_roundness", None),
+    # controls: no effect, only parameters off; nothing may be claimed
+    "control: the mismatches alone": ("", "", [80], 20.0, 0.03, "", None, None),
+    "control: secondary dampers +10 %": ("", "", [80], 20.0, 0.03, _dampers(1.1), None, ("secondary_damping", 1.1)),
+    "control: secondary dampers -10 %": ("", "", [80], 20.0, 0.03, _dampers(0.9), None, ("secondary_damping", 0.9)),
+    "control: air spring bag volume +15 %": ("", "", [80], 20.0, 0.03, "[air_spring]\nbagVolume = 0.0736\n", None,
+                                             ("air_spring_bag_volume", 1.15)),
 }
 
 
-def run_case(name: str, folder: Path) -> dict:
+def run_case(name: str, folder: Path, seed: int = 0) -> dict:
     from railcosim.diagnose import diagnose_scenario
     from railcosim.scenario import load_scenario
     from railcosim.synthetic import synthesize
 
-    own, effect, speeds, duration, noise = CASES[name]
+    own, effect, speeds, duration, noise, extra, expected, finding = CASES[name]
     model = folder / "model.toml"
     model.write_text(f'extends = "{MAP}"\n{own}')
     truth = folder / "truth.toml"
     # the pipe-flow case: the truth is the flagship itself, whose air springs have the flow
     truth.write_text(f'extends = "{MAP if effect is None else model}"\n'
-                     + (f"[effects]\n{effect}\n" if effect else "") + MISMATCH)
+                     + (f"[effects]\n{effect}\n" if effect else "") + MISMATCH + extra)
     records = [synthesize(load_scenario(truth, [f"simulation.speed_kmh={v}"]), folder / f"record_{v}.csv",
-                          duration_s=duration, noise=noise, seed=11 + v) for v in speeds]
+                          duration_s=duration, noise=noise, seed=11 + v + 100 * seed) for v in speeds]
     t0 = time.perf_counter()
     s = diagnose_scenario(load_scenario(model), records, folder / "diagnosis", show_progress=False)
     top = s["ranking"][0]
-    return {"case": name, "baseline_db": s["overall_error_db"], "claimed": s["claimed"] or "none",
+    rec = s["recalibration"]["parameters"]
+    named = finding is None or abs(rec[finding[0]]["factor"] / finding[1] - 1) <= 0.05
+    return {"case": name, "seed": seed, "baseline_db": s["overall_error_db"], "null_db": s["null_error_db"],
+            "findings": s["recalibration"]["findings"], "claimed": s["claimed"] or "none",
             "values": s["claimed_values"], "error_ratio": top["error_ratio"] if s["claimed"] else None,
-            "seconds": time.perf_counter() - t0}
+            "as_expected": s["claimed"] == expected and named, "seconds": time.perf_counter() - t0}
 
 
 def main() -> int:
     p = argparse.ArgumentParser(prog="benchmarks/hidden_effects.py", description=__doc__.splitlines()[0])
     p.add_argument("cases", nargs="*", help=f"cases (default: all): {', '.join(CASES)}")
+    p.add_argument("--seeds", type=int, default=1, help="noise realisations of each case (default 1)")
     p.add_argument("--out", type=Path, help="also write the table as Markdown here")
     args = p.parse_args()
-    lines = ["| truth | baseline error | claimed | fitted | error left | s |", "|---|---|---|---|---|---|"]
+    lines = ["| truth | seed | baseline error | null error | parameter findings | claimed | fitted | error left "
+             "| as expected | s |", "|---|---|---|---|---|---|---|---|---|---|"]
     for name in args.cases or CASES:
-        with tempfile.TemporaryDirectory() as folder:
-            r = run_case(name, Path(folder))
-        values = ", ".join(f"{k} {v:.3g}" for k, v in (r["values"] or {}).items() if not k.startswith("length"))
-        left = f"{r['error_ratio']:.2f}" if r["error_ratio"] is not None else "-"
-        lines.append(f"| {name} | {r['baseline_db']:.2f} dB | {r['claimed']} | {values or '-'} | {left} | "
-                     f"{r['seconds']:.0f} |")
-        print(lines[-1], flush=True)
+        for seed in range(args.seeds):
+            with tempfile.TemporaryDirectory() as folder:
+                r = run_case(name, Path(folder), seed)
+            values = ", ".join(f"{k} {v:.3g}" for k, v in (r["values"] or {}).items() if not k.startswith("length"))
+            left = f"{r['error_ratio']:.2f}" if r["error_ratio"] is not None else "-"
+            findings = "; ".join(f.replace(" of the scenario's", "") for f in r["findings"]) or "-"
+            lines.append(f"| {name} | {seed} | {r['baseline_db']:.2f} dB | {r['null_db']:.2f} dB | {findings} | "
+                         f"{r['claimed']} | {values or '-'} | {left} | {'yes' if r['as_expected'] else 'NO'} | "
+                         f"{r['seconds']:.0f} |")
+            print(lines[-1], flush=True)
     if args.out:
         args.out.write_text("\n".join(lines) + "\n")
     return 0

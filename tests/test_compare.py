@@ -86,3 +86,18 @@ def test_a_bad_record_is_refused_by_name_and_nothing_is_written(tmp_path, capsys
     for w in words:
         assert w in err, err
     assert not out.exists()
+
+
+def test_the_noise_floor_is_the_sensors_white_noise():
+    """compare.noise_floor reads the white noise's PSD (2 sigma^2 / fs, one-sided) from the part of the spectrum
+    above the car's dynamics, where the record holds more than the model."""
+    import numpy as np
+
+    from railcosim.compare import noise_floor
+
+    fs, sigma = 200.0, 0.05
+    t = np.arange(int(40 * fs)) / fs
+    motion = np.sin(2 * np.pi * 1.2 * t) + 0.3 * np.sin(2 * np.pi * 9.0 * t)
+    noise = sigma * np.random.default_rng(0).standard_normal(t.size)
+    assert noise_floor(motion + noise, motion, fs) == pytest.approx(2 * sigma ** 2 / fs, rel=0.1)
+    assert noise_floor(motion, motion, fs) == 0.0  # the model has all there is

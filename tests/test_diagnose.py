@@ -28,11 +28,12 @@ def _write(path: Path, text: str) -> Path:
     return path
 
 
-def _case(tmp_path: Path, baseline_tables: str, effect_line: str, speeds=(80.0,), seed: int = 3):
+def _case(tmp_path: Path, baseline_tables: str, effect_line: str, speeds=(80.0,), seed: int = 3,
+          mismatch: str = MISMATCH):
     """The model (the map's scenario with *baseline_tables*) and records of its truth (the model, the mismatches
     and the hidden effect) at *speeds* (km/h)."""
     model = _write(tmp_path / "model.toml", f'extends = "{MAP}"\n{baseline_tables}')
-    truth = _write(tmp_path / "truth.toml", f'extends = "{model}"\n{effect_line}\n{MISMATCH}')
+    truth = _write(tmp_path / "truth.toml", f'extends = "{model}"\n{effect_line}\n{mismatch}')
     records = []
     for k, v in enumerate(speeds):
         records.append(synthesize(load_scenario(truth, [f"simulation.speed_kmh={v}"]),
@@ -48,18 +49,23 @@ def _diagnose(model: Path, records: list[Path], out: Path, capsys, effects: str 
 
 
 def _add_and_compare(summary: dict, records: list[Path], out: Path, capsys) -> dict:
-    """What a user does next: compare the scenario with the effect added (the diagnosis wrote it)."""
+    """What a user does next: compare the scenario with the effect added (the diagnosis wrote it, with the
+    recalibrated parameters), and the model as it was."""
     with_effect = out.parent / "diagnosis" / next(f for f in summary["files"] if f.startswith("with_"))
     assert with_effect.read_text().count("\n[effects]\n") == 1
     assert main(["compare", str(with_effect), *map(str, records), "--out", str(out), "--quiet"]) == 0
+    model = Path(summary["scenario"])
+    assert main(["compare", str(model), *map(str, records), "--out", str(out.with_name("before")), "--quiet"]) == 0
     capsys.readouterr()
-    return json.loads((out / "summary.json").read_text())
+    after = json.loads((out / "summary.json").read_text())
+    before = json.loads((out.with_name("before") / "summary.json").read_text())
+    return {**after, "error_ratio_to_the_model": after["overall_error_db"] / before["overall_error_db"]}
 
 
 def _accept(summary: dict, effect: str, after: dict) -> None:
     assert summary["claimed"] == effect, summary["verdict"]
     assert summary["ranking"][0]["name"] == effect
-    assert after["error_ratio"] <= 0.5, after["error_ratio"]
+    assert after["error_ratio_to_the_model"] <= 0.5, after["error_ratio_to_the_model"]
     for direction, w in after["wz"].items():
         assert abs(w["relative_error"]) <= 0.03, (direction, w)
 
@@ -104,10 +110,87 @@ def test_no_effect_is_claimed_when_the_truth_has_none(tmp_path, capsys):
     assert not [f for f in summary["files"] if f.startswith("with_")]  # no scenario with an effect to add
 
 
-def _crash_on_bending(name, scenario, target, start, max_evaluations):
+def test_a_damper_mismatch_is_a_parameter_finding_not_an_effect(tmp_path, capsys):
+    """The truth's secondary dampers are 10 % stiffer than the model's (and the small mismatches): the recalibrated
+    null names the dampers, within 5 % of the truth, and no effect is claimed (recalibrate.py)."""
+    from railcosim.effects import model_value
+
+    nominal = {f"secondaryDamper.{n}": float(model_value({}, "bogie", f"secondaryDamper.{n}", "Bogie"))
+               for n in ("a1", "a2", "b2", "a3", "b3")}
+    stiffer = "".join(f'"{name}" = {1.1 * value!r}\n' for name, value in nominal.items())
+    model, records = _case(tmp_path, "", "", mismatch=MISMATCH + stiffer)
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    assert summary["claimed"] is None, summary["verdict"]
+    rec = summary["recalibration"]
+    assert rec["parameters"]["secondary_damping"]["factor"] == pytest.approx(1.1, rel=0.05)
+    assert any(f.startswith("secondary damper rates +") for f in rec["findings"]), rec["findings"]
+    assert "secondary damper rates" in summary["verdict"]
+    # the file to run next holds the refitted dampers, and the model with them is closer to the records
+    refitted = load_scenario(tmp_path / "diagnosis" / "recalibrated.toml")
+    a1 = float(refitted.get("bogie")["secondaryDamper.a1"])
+    assert a1 == pytest.approx(1.1 * float(nominal["secondaryDamper.a1"]), rel=0.05)
+    assert main(["compare", str(tmp_path / "diagnosis" / "recalibrated.toml"), *map(str, records), "--out",
+                 str(tmp_path / "after"), "--quiet"]) == 0
+    assert main(["compare", str(model), *map(str, records), "--out", str(tmp_path / "before"), "--quiet"]) == 0
+    capsys.readouterr()
+    after, before = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("after", "before"))
+    assert after["overall_error_db"] < 0.8 * before["overall_error_db"]
+
+
+def test_the_recalibration_finds_the_factors_of_a_linear_model():
+    """recalibrate.recalibrate on cells that are linear in ln(factor) (no simulation): it lands on the truth's
+    factors within the prior's pull, says how sure it is, names the factors that moved and the one at its bound."""
+    import numpy as np
+
+    from railcosim.effects import model_value
+    from railcosim.recalibrate import UNCERTAIN, recalibrate
+
+    scenario = load_scenario(MAP)
+    k, cells, blocks = len(UNCERTAIN), 120, 3
+    rng = np.random.default_rng(1)
+    response = rng.normal(0.0, 20.0, (cells, k))  # dB per ln(factor)
+    noise = rng.normal(0.0, 0.05, (blocks, cells))
+
+    def factors_of(s):
+        return np.log([float(model_value(s.data, u.table, u.variables[0], u.unit))
+                       / float(model_value(scenario.data, u.table, u.variables[0], u.unit)) for u in UNCERTAIN])
+
+    def fit(truth):
+        def run_many(models):
+            out = []
+            for m in models:
+                per_block = (response @ (factors_of(m) - np.log(truth)))[None, :] + noise
+                out.append((per_block.mean(axis=0), per_block))
+            return out
+
+        (cells0, blocks0), = run_many([scenario])
+        return recalibrate(scenario, cells0, blocks0, run_many)
+
+    rec = fit([1.03, 1.0, 0.9, 1.0, 1.0, 1.0, 1.0, 1.1])
+    assert rec.converged and rec.rss < 0.01 * rec.rss_nominal and rec.at_bound == []
+    f = rec.factors
+    assert f["carbody_mass"] == pytest.approx(1.03, rel=0.005)
+    assert f["primary_vertical_stiffness"] == pytest.approx(0.9, rel=0.005)
+    assert f["secondary_damping"] == pytest.approx(1.1, rel=0.005)
+    assert f["carbody_inertia"] == pytest.approx(1.0, abs=0.005)
+    assert all(0 < sd < 0.01 for sd in rec.sd.values())
+    assert sorted(x.split(" +")[0].split(" -")[0] for x in rec.findings) == [
+        "carbody mass", "primary vertical stiffness", "secondary damper rates"]
+    # the carbody's mass beyond its prior's range (0.9-1.1): the fit stops at the end and says so
+    pinned = fit([1.3, 1.0, 0.9, 1.0, 1.0, 1.0, 1.0, 1.1])
+    assert pinned.factors["carbody_mass"] == pytest.approx(1.1) and len(pinned.at_bound) == 1
+    assert pinned.at_bound[0].startswith("carbody mass x 1.100 at the end of its range")
+    # a cell vector that a step of the factors explains is absorbed by the linear model about the point
+    shifted = rec.cells + rec.linear.jacobian @ np.log([1.0, 1.0, 1.0, 1.05, 1.0, 1.0, 1.0, 1.0])
+    left, step = rec.linear.absorb(shifted)
+    assert np.sum(shifted ** 2) > 100 * np.sum(rec.cells ** 2)
+    assert np.sum(left ** 2) < 1.2 * np.sum(rec.cells ** 2) and step[3] == pytest.approx(-np.log(1.05), abs=0.005)
+
+
+def _crash_on_bending(name, scenario, target, start, max_evaluations, linear=None, fmus=None):
     if name == "carbody_bending":
         raise RuntimeError("killed half way")
-    return _real_fit(name, scenario, target, start, max_evaluations)
+    return _real_fit(name, scenario, target, start, max_evaluations, linear, fmus)
 
 
 from railcosim import diagnose as _diagnose_module  # noqa: E402
@@ -130,7 +213,7 @@ def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_pat
     monkeypatch.setattr(_diagnose_module, "fit_candidate", _real_fit)
     capsys.readouterr()
     summary = diagnose_scenario(scenario, [record], out, **kwargs)
-    assert "resuming: 1 of 2 refits done before" in capsys.readouterr().err
+    assert "resuming: 1 of 2 refits done before, the recalibration too" in capsys.readouterr().err
     assert {c["name"] for c in summary["ranking"]} == {"lateral_buffer", "carbody_bending"}
     assert not (tmp_path / ".diagnosis.refits").exists()  # written out: the checkpoint goes
 
@@ -150,11 +233,41 @@ def test_a_fit_at_the_end_of_its_range_is_no_explanation():
 def test_the_held_out_figure_is_an_error_ratio_like_the_in_sample_one():
     """diagnose._cross_validation gives the held-out error over the baseline's in the unit of error_ratio (the
     square root of the RSS ratio), so the verdict's two figures can be read side by side."""
-    from railcosim.diagnose import CLAIM, _cross_validation
+    import numpy as np
 
-    baseline = [4.0, 4.0, 4.0]
-    # two evaluated sets: the second is best on every block, with a quarter of the baseline's RSS
-    log = [(None, None, [4.0, 4.0, 4.0]), (None, None, [1.0, 1.0, 1.0])]
-    ratio, better = _cross_validation(log, baseline)
+    from railcosim.diagnose import CLAIM, _cross_validation
+    from railcosim.recalibrate import Linear
+
+    null = np.full((3, 1), 2.0)  # three blocks of one cell, RSS 4 each
+    # two evaluated sets: the second is best on every block, with a quarter of the null's RSS
+    log = [(None, None, [[2.0], [2.0], [2.0]]), (None, None, [[1.0], [1.0], [1.0]])]
+    ratio, better = _cross_validation(log, null, Linear.none(1, 3))
     assert ratio == pytest.approx(0.5) and better == 3  # sqrt(3 / 12), not 3 / 12
     assert CLAIM["cv_ratio"] == pytest.approx(math.sqrt(0.85), abs=0.005)
+
+
+def test_the_refits_run_on_a_dask_cluster_as_they_do_here(tmp_path):
+    """diagnose --scheduler: the runs go to Dask workers with the units shipped as bytes, and give what the local
+    processes give (the same simulations, wherever they run)."""
+    import numpy as np
+    from distributed import Client, LocalCluster
+
+    from railcosim.compare import load_measurements, record_speed, run_comparisons
+    from railcosim.diagnose import _cells_job, _Runs, _target, diagnose_scenario, residual_cells
+
+    record = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
+    scenario = load_scenario(MAP)
+    kwargs = dict(candidates=["lateral_buffer"], show_progress=False, max_evaluations=3, recalibration=False)
+    here = diagnose_scenario(scenario, [record], tmp_path / "here", workers=1, **kwargs)
+    sensor_map, measurements = load_measurements(scenario, [record])
+    target = _target(sensor_map, measurements, run_comparisons(scenario, sensor_map, measurements))
+    target.speeds = [record_speed(scenario, m) for m in measurements]
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        with _Runs(scenario, 1, client) as runs:
+            (whole, blocks), = runs.map(_cells_job, [(scenario, target)])
+        there = diagnose_scenario(scenario, [record], tmp_path / "there", scheduler=client, **kwargs)
+    local_whole, local_blocks = residual_cells(scenario, target)
+    assert np.array_equal(whole, local_whole) and np.array_equal(blocks, local_blocks)
+    assert there["ranking"][0]["values"] == here["ranking"][0]["values"]
+    assert there["ranking"][0]["rss"] == here["ranking"][0]["rss"]

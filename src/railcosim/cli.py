@@ -395,14 +395,23 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, args.set)
     candidates = args.effects.split(",") if args.effects else None
     summary = diagnose_scenario(scenario, args.measurements, args.out, workers=args.workers,
-                                candidates=candidates, show_progress=not args.quiet)
+                                candidates=candidates, show_progress=not args.quiet,
+                                recalibration=not args.nominal, scheduler=args.scheduler)
     print(summary["verdict"])
+    rec = summary["recalibration"]
+    if rec:
+        print(f"{'recalibrated parameter':<42} {'factor':>9} {'+-':>6}  prior")
+        for p in rec["parameters"].values():
+            print(f"{p['title'][:42]:<42} {p['factor']:>9.3f} {p['relative_sd']:>6.3f}  "
+                  f"{p['prior'][0]:g}-{p['prior'][1]:g}")
     print(f"{'effect':<42} {'signature':>9} {'error':>6} {'dBIC':>8} {'held-out':>8}  explains")
     for c in summary["ranking"]:
         print(f"{c['title']:<42} {c['signature']:>9.2f} {c['error_ratio']:>6.2f} {c['delta_bic']:>8.1f} "
               f"{c['cv_ratio']:>8.2f}  {'yes' if c['explains'] else 'no'}")
     if summary.get("add_line"):
         print(f"add it: [effects] {summary['add_line']}   (written: {Path(args.out) / summary['files'][1]})")
+    elif len(summary["files"]) > 1 and summary["files"][1] == "recalibrated.toml":
+        print(f"the recalibrated model: {Path(args.out) / 'recalibrated.toml'}")
     print(f"wrote {Path(args.out) / 'report.html'} and summary.json")
     return 0
 
@@ -586,12 +595,19 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Compare, read the residual's signatures (fixed or moving with speed, amplitude, "
                                    "where on the car), then add each effect of the catalogue (docs/effects.md), fit "
                                    "its parameters to the records and rank the candidates by the fall of the "
-                                   "error, AIC/BIC and blocked cross-validation. Says why the top candidate is "
-                                   "chosen, or that none explains the residual; writes the scenario with the "
-                                   "claimed effect added (one line).")
+                                   "error, AIC/BIC and blocked cross-validation, each against the model with its "
+                                   "uncertain parameters (masses, stiffnesses, dampers) refitted first. Says which "
+                                   "parameters the records move, why the top candidate is chosen, or that none "
+                                   "explains the residual; writes the scenario with the claimed effect added "
+                                   "(one line) and the refitted parameters.")
     _record_args(p, "diagnose")
     p.add_argument("--workers", type=POSITIVE_INT, default=2, help="processes fitting candidates at once (default 2)")
     p.add_argument("--effects", metavar="NAME,NAME", help="only these candidates (default: the whole catalogue)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the refits on this Dask cluster (the units go to its workers as bytes)")
+    p.add_argument("--nominal", action="store_true",
+                   help="judge the candidates against the model as it stands, without recalibrating its uncertain "
+                        "parameters first (faster; an effect may then win by absorbing a parameter error)")
     _scenario_flags(p)
     p.set_defaults(func=_cmd_diagnose)
 

@@ -9,9 +9,11 @@ The metrics (docs/measurements.md), per channel, on the aligned record:
 - rms error, and Theil's U = rms(s - m)/(rms(s) + rms(m)) with its split of the mean square error into bias
   (mean_s - mean_m)^2, variance (sd_s - sd_m)^2 and covariance 2 (1 - rho) sd_s sd_m (Theil 1966);
 - the maximum of the normalised cross-correlation and its lag;
-- the band level error E_b = 10 log10((P_sim,b + eps)/(P_meas,b + eps)) per one-third-octave band b (IEC 61260
+- the band level error E_b = 10 log10((P_sim,b + N_b + eps)/(P_meas,b + eps)) per one-third-octave band b (IEC 61260
   centres 10^(k/10) Hz), eps = 1e-3 of the channel's largest measured band power: cells 30 dB below the channel's
-  peak, where sensor noise lives, count little; E_b is clipped at +-30 dB;
+  peak count little; E_b is clipped at +-30 dB. N_b is the sensor's white noise in the band (``noise_floor``,
+  read from the record where it exceeds the model above 0.3 fs): what the model of a measurement adds to the
+  model of the car, so that a sensor's noise is not taken for motion the model lacks;
 - the coherence |G_ms|^2/(G_mm G_ss) per band;
 - the Sperling index Wz (5 s windows) of the floor channels, measured against simulated.
 """
@@ -28,7 +30,7 @@ import numpy as np
 from .scenario import Scenario
 
 __all__ = ["BAND_CENTRES", "ModelRun", "Comparison", "sensor_refs", "simulate_channels", "align", "band_powers",
-           "band_errors", "channel_metrics", "compare_measurement", "overall_error", "compare_scenario",
+           "band_widths", "noise_floor", "band_errors", "channel_metrics", "compare_measurement", "overall_error", "compare_scenario",
            "EPS_DB", "CLIP_DB"]
 
 BAND_CENTRES = 10.0 ** (np.arange(-3, 19) / 10.0)   # Hz: 0.5 to 63 Hz, one-third octaves
@@ -175,6 +177,26 @@ def band_powers(x: np.ndarray, fs: float) -> np.ndarray:
     return np.array(out)
 
 
+def band_widths(fs: float) -> np.ndarray:
+    """The band powers of a unit white PSD (Hz): what band_powers gives for 1 m2/s4/Hz."""
+    return np.array([hi - lo for _, lo, hi in _band_edges(fs)])
+
+
+NOISE_BAND = (0.3, 0.45)
+"""Where the sensor noise floor is read, as fractions of the sampling rate: above the car's dynamics."""
+
+
+def noise_floor(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float:
+    """The PSD of the sensor's white noise (m2/s4/Hz): the median excess of the measured PSD over the model's in
+    NOISE_BAND, none where the model has as much there. A record is the car's motion plus its sensor's noise; where
+    the motion is weak (the carbody above 25 Hz) the noise is most of what was measured, and the model of the
+    measurement adds it (module docstring)."""
+    f, pm = _psd(measured, fs)
+    _, ps = _psd(simulated, fs)
+    top = (f >= NOISE_BAND[0] * fs) & (f <= NOISE_BAND[1] * fs)
+    return max(float(np.median(pm[top] - ps[top])), 0.0) if top.any() else 0.0
+
+
 def band_errors(measured_powers: np.ndarray, simulated_powers: np.ndarray) -> np.ndarray:
     """E_b in dB (simulated over measured), regularised and clipped (module docstring)."""
     eps = 10 ** (-EPS_DB / 10) * max(float(np.max(measured_powers)), 1e-30)
@@ -201,7 +223,8 @@ def channel_metrics(m: np.ndarray, s: np.ndarray, fs: float) -> dict:
     mid = len(m) - 1
     window = xc[mid - lag_max: mid + lag_max + 1]
     k = int(np.argmax(window))
-    pm, ps = band_powers(m, fs), band_powers(s, fs)
+    noise = noise_floor(m, s, fs)
+    pm, ps = band_powers(m, fs), band_powers(s, fs) + noise * band_widths(fs)
     f, coh = coherence(m, s, fs=fs, nperseg=_nperseg(len(m), fs))
     band_coh = []
     for _, lo, hi in _band_edges(fs):
@@ -213,7 +236,7 @@ def channel_metrics(m: np.ndarray, s: np.ndarray, fs: float) -> dict:
         "relative_rms_error": math.sqrt(mse) / rms_m if rms_m > 0 else math.inf,
         "theil_u": theil, "theil_split": {k2: (float(v) / mse if mse > 0 else 0.0) for k2, v in split.items()},
         "xcorr_max": float(window[k]), "xcorr_lag_s": (k - lag_max) / fs,
-        "band_power_measured": pm.tolist(), "band_power_simulated": ps.tolist(),
+        "band_power_measured": pm.tolist(), "band_power_simulated": ps.tolist(), "noise_psd_m2_s4_hz": noise,
         "band_error_db": band_errors(pm, ps).tolist(), "band_coherence": band_coh,
         "coherence_mean": float(np.mean(coh[comfort_band])) if comfort_band.any() else 0.0,
     }

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .compare import (_psd, band_errors, band_powers, comparison_summary, load_measurements,
+from .compare import (_psd, band_errors, band_powers, band_widths, comparison_summary, load_measurements,
                       record_speed, run_comparisons, segment, simulate_channels)
 from .compare_report import _cells_table
-from .effects import CATALOGUE, effect, present_values, with_effects
+from .effects import CATALOGUE, effect, present_values, unit_values, with_effects
 from .scenario import Scenario
 
 __all__ = ["CLAIM", "Evidence", "Candidate", "signatures", "fit_candidate", "diagnose_scenario"]
@@ -58,6 +58,7 @@ class Target:
     blocks: int
     measured: list[dict]          # per record: channel -> band powers
     measured_blocks: list[list]   # per record, per block: channel -> band powers
+    noise: list[dict] = field(default_factory=list)  # per record: channel -> the sensor noise's band powers
 
     def block_slices(self, n: int) -> list[slice]:
         edges = np.linspace(0, n, self.blocks + 1).astype(int)
@@ -74,14 +75,18 @@ def _target(sensor_map, measurements, comparisons) -> Target:
                                   for s in t.block_slices(len(m.time))])
     # the fits keep the alignment, so each run need only reach the record's end
     t.durations = [offset + m.duration + 0.1 for offset, m in zip(t.offsets, measurements)]
+    # the sensors' noise as the comparison read it (compare.noise_floor): each fit's runs get it added
+    t.noise = [{n: c.metrics[n]["noise_psd_m2_s4_hz"] * band_widths(m.fs) for n in m.channels}
+               for m, c in zip(measurements, comparisons)]
     return t
 
 
-def residual_cells(scenario: Scenario, target: Target) -> tuple[np.ndarray, np.ndarray]:
-    """E_b of every cell (all records, channels, bands) for the model *scenario*; and per block (blocks x cells)."""
+def residual_cells(scenario: Scenario, target: Target, fmus: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """E_b of every cell (all records, channels, bands) for the model *scenario*; and per block (blocks x cells).
+    *fmus*: the units' FMU files by name (else this repository's build)."""
     sims = []
     for i, m in enumerate(target.measurements):
-        model = simulate_channels(scenario, target.sensor_map, target.speeds[i], target.durations[i])
+        model = simulate_channels(scenario, target.sensor_map, target.speeds[i], target.durations[i], fmus)
         sims.append(segment(model, target.offsets[i], len(m.time)))
     return cells_of(target, sims)
 
@@ -92,9 +97,11 @@ def cells_of(target: Target, sims: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     for i, (m, sim) in enumerate(zip(target.measurements, sims)):
         slices = target.block_slices(len(m.time))
         for name in m.channels:
-            whole.append(band_errors(target.measured[i][name], band_powers(sim[name], m.fs)))
+            noise = target.noise[i][name] if target.noise else 0.0
+            whole.append(band_errors(target.measured[i][name], band_powers(sim[name], m.fs) + noise))
             for b, s in enumerate(slices):
-                per_block[b].append(band_errors(target.measured_blocks[i][b][name], band_powers(sim[name][s], m.fs)))
+                per_block[b].append(band_errors(target.measured_blocks[i][b][name],
+                                                band_powers(sim[name][s], m.fs) + noise))
     return np.concatenate(whole), np.array([np.concatenate(b) for b in per_block])
 
 # --------------------------------------------------------------------------------------------------- signatures
@@ -341,6 +348,7 @@ class Candidate:
     explains: bool = False
     why_not: list[str] = field(default_factory=list)
     at_bound: list[str] = field(default_factory=list)  # the fitted parameters that ran into their range's end
+    step: list = field(default_factory=list)  # ln of the uncertain parameters' factors fitted with it
 
 
 def _at_bound(name: str, values: dict) -> list[str]:
@@ -371,35 +379,43 @@ def _from_x(p, x: float) -> float:
     return p.low + x * (p.high - p.low)
 
 
-def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, max_evaluations: int) -> dict:
+def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, max_evaluations: int,
+                  linear=None, fmus: dict | None = None) -> dict:
     """Fit effect *name*'s parameters to the target from *start*: integers by trying their neighbours, then a coarse
-    scan of the first continuous parameter, then bounded least squares. Every evaluation is kept (for the
+    scan of the first continuous parameter, then bounded least squares. With *linear* (recalibrate.Linear, about the
+    model *scenario*), each run's cells are scored after the most probable step of the model's uncertain
+    parameters, so that the effect is fitted jointly with them. Every evaluation is kept (for the
     cross-validation)."""
     from .master import SimulationError
+    from .recalibrate import Linear
     from .units import UnitError
 
     e = effect(name)
     fixed = {k: v for k, v in start.items() if k not in e.fitted}
     integers = [p for p in e.parameters if p.name in e.fitted and p.integer]
     continuous = [p for p in e.parameters if p.name in e.fitted and not p.integer]
-    log: list[tuple[dict, np.ndarray, np.ndarray]] = []
+    log: list[tuple[dict, np.ndarray, np.ndarray, np.ndarray]] = []
     failed = 0
 
     def evaluate(values: dict, final: bool = False):
-        nonlocal failed
-        for old, whole, blocks in log:
+        """The cells of the run with *values*, after the uncertain parameters' step, and the raw run."""
+        nonlocal failed, linear
+        for old, absorbed, whole, blocks in log:
             if old == values:
-                return whole, blocks
+                return absorbed, whole, blocks
         if len(log) >= max_evaluations and not final:
             raise _Budget
         try:
-            whole, blocks = residual_cells(with_effects(scenario, {name: {**fixed, **values}}), target)
+            whole, blocks = residual_cells(with_effects(scenario, {name: {**fixed, **values}}), target, fmus)
         except (SimulationError, UnitError, ValueError):  # a set the units refuse, or a run that diverged
             failed += 1
-            n = len(log[0][1]) if log else 1
+            n = len(log[0][2]) if log else (linear.jacobian.shape[0] if linear is not None else 1)
             whole, blocks = np.full(n, 30.0), np.full((target.blocks, n), 30.0)
-        log.append((dict(values), whole, blocks))
-        return whole, blocks
+        if linear is None:
+            linear = Linear.none(whole.size, target.blocks)
+        absorbed, _ = linear.absorb(whole)
+        log.append((dict(values), absorbed, whole, blocks))
+        return absorbed, whole, blocks
 
     values = {p.name: start[p.name] for p in e.parameters if p.name in e.fitted}
     # a third continuous parameter needs a few more runs for its Jacobian, an integer its neighbours
@@ -408,10 +424,10 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
         values = _fit_stages(values, integers, continuous, evaluate)
     except _Budget:
         pass
-    best_values, best_whole, _ = min(log, key=lambda item: float(np.sum(item[1] ** 2)))
-    return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best_whole ** 2)),
-            "log": [(v, float(np.sum(w ** 2)), (b ** 2).sum(axis=1).tolist()) for v, w, b in log],
-            "failed": failed}
+    best_values, best, best_whole, _ = min(log, key=lambda item: float(np.sum(item[1] ** 2)))
+    return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best ** 2)),
+            "step": linear.absorb(best_whole)[1].tolist(),
+            "log": [(v, w.tolist(), b.tolist()) for v, _, w, b in log], "failed": failed}
 
 
 def _fit_stages(values: dict, integers: list, continuous: list, evaluate) -> dict:
@@ -447,33 +463,106 @@ def _fit_stages(values: dict, integers: list, continuous: list, evaluate) -> dic
     return values
 
 
-def _fit_job(job):
-    name, scenario, target, start, budget = job
-    return fit_candidate(name, scenario, target, start, budget)
+def _fit_job(job, fmus=None):
+    name, scenario, target, start, budget, linear = job
+    return fit_candidate(name, scenario, target, start, budget, linear, fmus)
 
 
-def _cross_validation(log: list, baseline_blocks: list[float]) -> tuple[float, int]:
+def _cells_job(job, fmus=None):
+    scenario, target = job
+    return residual_cells(scenario, target, fmus)
+
+
+def _on_worker(fn, job, files: dict[str, bytes]):
+    """*fn*(job) on a Dask worker, with the units shipped to it as bytes (written there once per process)."""
+    from .evaluation import _written
+
+    return fn(job, _written(files))
+
+
+class _Runs:
+    """Where the refits run: local worker processes, or a Dask cluster (*scheduler*: an address or a Client), to
+    which the units go as bytes, as for the GA (evaluation.py)."""
+
+    def __init__(self, scenario: Scenario, workers: int, scheduler=None):
+        self.client = self.files = None
+        self.owned = False
+        if scheduler is None:
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.pool = ProcessPoolExecutor(max_workers=max(1, workers))
+            return
+        try:
+            from distributed import Client
+        except ImportError:
+            raise RuntimeError("a Dask scheduler needs Dask's distributed package: pip install 'railcosim[dask]'") \
+                from None
+        from .evaluation import unit_files
+        from .vehicle import UNIT_TABLES
+
+        self.client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        self.owned = not isinstance(scheduler, Client)
+        # one future for the whole dict (scattering a dict itself would make one per unit)
+        self.files = self.client.scatter([unit_files(tuple(UNIT_TABLES), scenario)], broadcast=True)[0]
+        self.pool = self.client.get_executor(pure=False)
+
+    def submit(self, fn, job):
+        if self.client is None:
+            return self.pool.submit(fn, job)
+        return self.pool.submit(_on_worker, fn, job, self.files)
+
+    def map(self, fn, jobs: list) -> list:
+        return [f.result() for f in [self.submit(fn, job) for job in jobs]]
+
+    def __enter__(self) -> "_Runs":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.pool.shutdown()
+        if self.client is not None and self.owned:
+            self.client.close()
+
+
+def _held_out(blocks: np.ndarray, linear) -> tuple[np.ndarray, np.ndarray]:
+    """Per held-out block b of one run's cells (blocks x cells): the RSS on the other blocks and on b, after the
+    uncertain parameters' step fitted on the other blocks alone."""
+    n = blocks.shape[0]
+    train, held = np.empty(n), np.empty(n)
+    for b in range(n):
+        rows = np.arange(n) != b
+        res, _ = linear.absorb(blocks, rows=rows)
+        train[b], held[b] = float(np.sum(res[rows] ** 2)), float(np.sum(res[b] ** 2))
+    return train, held
+
+
+def _cross_validation(log: list, null_blocks: np.ndarray, linear) -> tuple[float, int]:
     """Blocked cross-validation over the evaluations a fit made: for each held-out block, the evaluated parameter
-    set best on the other blocks, scored on the held-out one. Returns the held-out error over the baseline's (the
+    set best on the other blocks, scored on the held-out one; the null's uncertain parameters are fitted on the
+    other blocks as well, for the candidate and for the null. Returns the held-out error over the null's (the
     square root of their RSS ratio: the unit of error_ratio), and in how many blocks the candidate did better."""
-    blocks = len(baseline_blocks)
+    _, null_held = _held_out(null_blocks, linear)
+    runs = [_held_out(np.asarray(b, dtype=float), linear) for _, _, b in log]
     held, better = 0.0, 0
-    for b in range(blocks):
-        train = [sum(r[:b] + r[b + 1:]) for _, _, r in log]
-        k = int(np.argmin(train))
-        held += log[k][2][b]
-        better += log[k][2][b] < baseline_blocks[b]
-    return math.sqrt(held / max(sum(baseline_blocks), 1e-300)), better
+    for b in range(len(null_held)):
+        k = int(np.argmin([train[b] for train, _ in runs]))
+        held += runs[k][1][b]
+        better += runs[k][1][b] < null_held[b]
+    return math.sqrt(held / max(float(np.sum(null_held)), 1e-300)), better
 
 
 def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str | Path, workers: int = 2,
                       candidates: list[str] | None = None, show_progress: bool = True,
-                      max_evaluations: int = FIT_EVALUATIONS) -> dict:
-    """``railcosim diagnose``: rank the catalogue's effects as explanations of what the model misses in the records."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+                      max_evaluations: int = FIT_EVALUATIONS, recalibration: bool = True,
+                      scheduler=None) -> dict:
+    """``railcosim diagnose``: rank the catalogue's effects as explanations of what the model misses in the records,
+    each against the model with its uncertain parameters recalibrated (recalibrate.py; with *recalibration*
+    False, against the model as it stands). The runs go to *workers* local processes, or to the Dask cluster at
+    *scheduler*."""
+    from concurrent.futures import as_completed
 
     from tqdm import tqdm
 
+    from .recalibrate import MAX_ITERATIONS, Linear, Recalibration, recalibrate
     from .results import ResultFolder, recover, write_json, write_text
 
     out_dir = Path(out_dir)
@@ -486,52 +575,69 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     base_whole, base_blocks = cells_of(target, [c.simulated for c in baseline])  # the comparison's runs
     rss0 = float(np.sum(base_whole ** 2))
     n_cells = base_whole.size
-    base_block_rss = (base_blocks ** 2).sum(axis=1).tolist()
     from .compare import model_modes
 
     modes, modes_note = model_modes(scenario, target.speeds[int(np.argmax(target.speeds))])
     ev = signatures(scenario, sensor_map, baseline, modes)
 
     names = list(candidates or CATALOGUE)
-    cands: dict[str, Candidate] = {}
-    jobs = []
-    for name in names:
-        e = effect(name)
-        present = present_values(name, scenario.data)
-        score, reason, guess = signature_score(name, ev)
-        cands[name] = Candidate(name, e.title, present, score, reason)
-        start = {**e.defaults(), **(present or {}), **guess}
-        jobs.append((name, scenario, target, start, max_evaluations))
     # each finished refit is kept until the diagnosis is written: a run killed half way resumes with the others
-    checkpoint = _Checkpoint(out_dir, scenario, paths, max_evaluations)
+    checkpoint = _Checkpoint(out_dir, scenario, paths, max_evaluations, recalibration)
     results = [r for r in (checkpoint.get(name) for name in names) if r is not None]
-    if results:
-        print(f"railcosim: resuming: {len(results)} of {len(jobs)} refits done before", file=sys.stderr)
-    todo = [job for job in jobs if job[0] not in {r["name"] for r in results}]
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool, \
-            tqdm(total=len(jobs), initial=len(results), desc="refit", unit="effect", disable=not show_progress,
-                 leave=False) as bar:
-        futures = [pool.submit(_fit_job, job) for job in todo]
-        for fut in as_completed(futures):
-            results.append(checkpoint.put(fut.result()))
-            bar.update(1)
+    null = checkpoint.get(NULL) if recalibration else None
+    if results or null:
+        print(f"railcosim: resuming: {len(results)} of {len(names)} refits done before"
+              + (", the recalibration too" if null else ""), file=sys.stderr)
+    with _Runs(scenario, workers, scheduler) as runs:
+        if recalibration and null is None:
+            with tqdm(total=MAX_ITERATIONS, desc="recalibrate", unit="iteration", disable=not show_progress,
+                      leave=False) as bar:
+                rec = recalibrate(scenario, base_whole, base_blocks,
+                                  lambda models: runs.map(_cells_job, [(m, target) for m in models]),
+                                  progress=lambda i: bar.update(1))
+            null = checkpoint.put({"name": NULL, **rec.to_dict()})
+        if recalibration:
+            rec = Recalibration.from_dict({k: v for k, v in null.items() if k != "name"})
+            linear = rec.linear
+        else:
+            rec, linear = None, Linear.none(n_cells, target.blocks)
+        # the null: the nominal model with the factors' step, in the linear model the candidates are judged in
+        null_whole, _ = linear.absorb(base_whole)
+        null_blocks, rss_null = base_blocks, float(np.sum(null_whole ** 2))
+        cands: dict[str, Candidate] = {}
+        jobs = []
+        for name in names:
+            e = effect(name)
+            present = present_values(name, scenario.data)
+            score, reason, guess = signature_score(name, ev)
+            cands[name] = Candidate(name, e.title, present, score, reason)
+            start = {**e.defaults(), **(present or {}), **guess}
+            jobs.append((name, scenario, target, start, max_evaluations, linear))
+        todo = [job for job in jobs if job[0] not in {r["name"] for r in results}]
+        with tqdm(total=len(jobs), initial=len(results), desc="refit", unit="effect", disable=not show_progress,
+                  leave=False) as bar:
+            futures = [runs.submit(_fit_job, job) for job in todo]
+            for fut in as_completed(futures):
+                results.append(checkpoint.put(fut.result()))
+                bar.update(1)
     k_of = {name: len(effect(name).fitted) for name in names}
     for r in results:
         c = cands[r["name"]]
         k = k_of[c.name]
         c.values, c.rss, c.evaluations, c.failed = r["values"], r["rss"], len(r["log"]), r["failed"]
-        c.error_ratio = math.sqrt(c.rss / rss0) if rss0 > 0 else 1.0
-        c.delta_aic = n_cells * math.log(max(c.rss, 1e-300) / rss0) + 2 * k
-        c.delta_bic = n_cells * math.log(max(c.rss, 1e-300) / rss0) + k * math.log(n_cells)
-        c.cv_ratio, c.cv_blocks_better = _cross_validation(r["log"], base_block_rss)
+        c.step = r["step"]
+        c.error_ratio = math.sqrt(c.rss / rss_null) if rss_null > 0 else 1.0
+        c.delta_aic = n_cells * math.log(max(c.rss, 1e-300) / rss_null) + 2 * k
+        c.delta_bic = n_cells * math.log(max(c.rss, 1e-300) / rss_null) + k * math.log(n_cells)
+        c.cv_ratio, c.cv_blocks_better = _cross_validation(r["log"], null_blocks, linear)
         c.cv_blocks = target.blocks
         c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
         c.at_bound = _at_bound(c.name, c.values)
         checks = [(c.error_ratio <= CLAIM["error_ratio"], f"the error falls only to {c.error_ratio:.2f} of the "
-                                                          f"baseline (a claim needs {CLAIM['error_ratio']})"),
+                                                          f"null's (a claim needs {CLAIM['error_ratio']})"),
                   (c.delta_bic <= CLAIM["delta_bic"], f"BIC changes by {c.delta_bic:+.1f} (a claim needs "
                                                       f"{CLAIM['delta_bic']:+.0f} or less)"),
-                  (c.cv_ratio <= CLAIM["cv_ratio"], f"held out, the error is {c.cv_ratio:.2f} of the baseline's "
+                  (c.cv_ratio <= CLAIM["cv_ratio"], f"held out, the error is {c.cv_ratio:.2f} of the null's "
                                                     f"(a claim needs {CLAIM['cv_ratio']})"),
                   (c.cv_blocks_better >= target.blocks - 1, f"better in only {c.cv_blocks_better} of {target.blocks} "
                                                             "held-out blocks"),
@@ -544,10 +650,12 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     ranking = sorted(cands.values(), key=lambda c: (bool(c.at_bound), -c.evidence))
     top = ranking[0]
     claimed = top if top.explains else None
-    verdict = _verdict(claimed, ranking, ev, rss0, n_cells)
+    verdict = _verdict(claimed, ranking, rec, rss0, rss_null, n_cells)
     summary = {
         "scenario": str(scenario.path), "measurements": [str(p) for p in paths],
         "overall_error_db": math.sqrt(rss0 / n_cells), "cells": n_cells, "blocks": target.blocks,
+        "null_error_db": math.sqrt(rss_null / n_cells),
+        "recalibration": rec.summary() if rec else None,
         "claimed": claimed.name if claimed else None,
         "claimed_values": claimed.values if claimed else None,
         "claimed_error_db": math.sqrt(claimed.rss / n_cells) if claimed else None,
@@ -559,17 +667,23 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     }
     with ResultFolder(out_dir, quiet=True) as folder:
         files = ["report.html"]
-        if claimed:
+        if claimed or (rec and rec.findings):
             import os
 
-            line = _effect_line(claimed)
-            summary["add_line"] = line
             # relative to where the file will be, so that the two move together with the project
             extends = os.path.relpath(os.path.abspath(scenario.path), os.path.abspath(out_dir))
-            write_text(folder / f"with_{claimed.name}.toml",
-                       f'title = "{scenario.get("title", Path(scenario.path).stem)}, with {claimed.title} '
-                       f'(diagnosed)"\nextends = "{extends}"\n\n[effects]\n{line}\n')
-            files.append(f"with_{claimed.name}.toml")
+            title = scenario.get("title", Path(scenario.path).stem)
+            if claimed:
+                line = _effect_line(claimed)
+                summary["add_line"] = line
+                name, text = f"with_{claimed.name}.toml", (
+                    f'title = "{title}, with {claimed.title} (diagnosed)"\nextends = "{extends}"\n\n'
+                    f"[effects]\n{line}\n" + _parameter_tables(scenario, rec, claimed))
+            else:
+                name, text = "recalibrated.toml", (f'title = "{title}, recalibrated (diagnosed)"\n'
+                                                   f'extends = "{extends}"\n' + _parameter_tables(scenario, rec))
+            write_text(folder / name, text)
+            files.append(name)
         from .compare_report import plot_error_map
 
         plot_error_map(baseline, folder / "error_map.png", "Band level error of the model as it is")
@@ -582,21 +696,45 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     return summary
 
 
+NULL = "_recalibration"   # the checkpoint's name for the recalibrated null
+
+
+def _parameter_tables(scenario: Scenario, rec, claimed: Candidate | None = None) -> str:
+    """The scenario tables that set the recalibrated parameters (with a claimed candidate: those fitted with it),
+    leaving out the values the effect sets itself."""
+    from .recalibrate import UNCERTAIN, scaled_values
+
+    if rec is None:
+        return ""
+    # a claimed candidate's own step of the factors (about the nominal model), else the recalibrated ones
+    lns = np.asarray(claimed.step) if claimed is not None else np.log([rec.factors[u.name] for u in UNCERTAIN])
+    values = scaled_values(scenario, {u.name: math.exp(x) for u, x in zip(UNCERTAIN, lns)})
+    own = unit_values(claimed.name, claimed.values, scenario.data) if claimed else {}
+    out = ["", "# the model's uncertain parameters, refitted to the records by the diagnosis"]
+    for table, entries in values.items():
+        # every digit: a damper law's segments must still meet at the knee, as the unit checks
+        rows = [f'"{var}" = {value!r}' for var, value in entries.items() if var not in own.get(table, {})]
+        if rows:
+            out += [f"[{table}]", *rows]
+    return "\n".join(out) + "\n" if len(out) > 2 else ""
+
+
 class _Checkpoint:
     """Finished refits, one JSON file each, next to the output folder; keyed by everything they depend on (the
     model's data, the records' bytes, the units' binaries, the budget), so a changed input never reuses one."""
 
-    def __init__(self, out_dir: Path, scenario: Scenario, paths, budget: int):
+    def __init__(self, out_dir: Path, scenario: Scenario, paths, budget: int, recalibration: bool):
         import hashlib
         import json
 
         from .build import ensure_unit
+        from .recalibrate import UNCERTAIN
         from .vehicle import UNIT_TABLES
 
         h = hashlib.sha256(json.dumps(scenario.data, sort_keys=True, default=str).encode())
         for p in [*paths, *(ensure_unit(u) for u in UNIT_TABLES)]:
             h.update(Path(p).read_bytes())
-        h.update(str(budget).encode())
+        h.update(f"{budget} {recalibration and UNCERTAIN}".encode())
         self.key = h.hexdigest()[:16]
         self.folder = out_dir.with_name(f".{out_dir.name}.refits")
 
@@ -647,22 +785,31 @@ def _effect_line(c: Candidate) -> str:
     return f"{c.name} = {{ {', '.join(parts)} }}"
 
 
-def _verdict(claimed: Candidate | None, ranking: list[Candidate], ev: Evidence, rss0: float, n: int) -> str:
-    base = math.sqrt(rss0 / n)
+def _verdict(claimed: Candidate | None, ranking: list[Candidate], rec, rss0: float, rss_null: float,
+             n: int) -> str:
+    base, null = math.sqrt(rss0 / n), math.sqrt(rss_null / n)
+    words = []
+    if rec is not None:
+        words.append(f"The model's uncertain parameters refitted to the records: "
+                     + ("; ".join(rec.findings) if rec.findings else "none moves beyond its uncertainty")
+                     + f". The overall error falls from {base:.2f} dB to {null:.2f} dB with them"
+                     + (f" (at the end of their range: {'; '.join(rec.at_bound)})" if rec.at_bound else "") + ".")
+    against = "the recalibrated model's" if rec is not None else "the model's"
     if claimed is None:
         top = ranking[0]
-        return (f"No candidate explains the residual (overall error {base:.2f} dB). The best, {top.title}, is not "
-                f"claimed: " + "; ".join(top.why_not) + ". What is left may be noise, parameters a little off, or "
-                "an effect the catalogue does not hold.")
+        words.insert(0, f"No candidate explains the residual" + (" beyond the model's own parameters" if rec else "")
+                     + f" (overall error {null:.2f} dB).")
+        words.append(f"The best, {top.title}, is not claimed: " + "; ".join(top.why_not) + ". What is left may be "
+                     "noise, parameters outside the recalibrated set, or an effect the catalogue does not hold.")
+        return " ".join(words)
     c = claimed
-    words = [f"The model lacks {c.title}" + (" (or has it with the wrong values)" if c.present else "") + "."]
+    words.insert(0, f"The model lacks {c.title}" + (" (or has it with the wrong values)" if c.present else "") + ".")
     words.append(f"Signature: {c.signature_reason}.")
     fitted = {k: v for k, v in c.values.items() if k in effect(c.name).fitted}
-    words.append(f"Refit: with {_fmt_values(c.name, fitted)} the overall error falls from {base:.2f} dB to "
-                 f"{base * c.error_ratio:.2f} dB ({c.error_ratio:.2f} of it); BIC {c.delta_bic:+.1f}, AIC "
-                 f"{c.delta_aic:+.1f} for its {len(effect(c.name).fitted)} parameters; held-out blocks: "
-                 f"{c.cv_ratio:.2f} of the baseline's error, better in {c.cv_blocks_better} of "
-                 f"{c.cv_blocks}.")
+    words.append(f"Refit: with {_fmt_values(c.name, fitted)} the overall error falls from {null:.2f} dB to "
+                 f"{null * c.error_ratio:.2f} dB ({c.error_ratio:.2f} of {against}); BIC {c.delta_bic:+.1f}, "
+                 f"AIC {c.delta_aic:+.1f} for its {len(effect(c.name).fitted)} parameters; held-out blocks: "
+                 f"{c.cv_ratio:.2f} of {against} error, better in {c.cv_blocks_better} of {c.cv_blocks}.")
     others = [o for o in ranking if o is not c][:2]
     if others:
         words.append("Next: " + "; ".join(f"{o.title} (error {o.error_ratio:.2f}, BIC {o.delta_bic:+.1f})"
@@ -708,7 +855,21 @@ def _report(summary: dict, ranking: list[Candidate]) -> str:
         add = (f"<h2>Add it</h2><p>One line in the scenario's <code>[effects]</code> table (written as "
                f"<code>with_{summary['claimed']}.toml</code> here):</p><pre>{html.escape(summary['add_line'])}</pre>"
                f"<p>then <code>railcosim compare</code> with it shows the model before and after side by side.</p>")
-    body = (f"<p>{html.escape(summary['verdict'])}</p>{add}<h2>Candidates, by evidence</h2>"
+    recal = ""
+    if summary.get("recalibration"):
+        r = summary["recalibration"]
+        cells = "".join(f"<tr><td>{html.escape(p['title'])}</td><td>{p['factor']:.3f}</td>"
+                        f"<td>{100 * p['relative_sd']:.1f} %</td><td>{p['prior'][0]:g}-{p['prior'][1]:g}</td>"
+                        f"<td>{html.escape(', '.join(p['variables']))}</td></tr>" for p in r["parameters"].values())
+        recal = (f"<h2>The null hypothesis: the model recalibrated</h2><p>Before any effect is judged, the model's "
+                 f"uncertain parameters are refitted to the records ({r['evaluations']} runs, "
+                 f"{'converged' if r['converged'] else 'stopped at its limit of Jacobians'}); the candidates are "
+                 f"judged against it. The overall error goes from {summary['overall_error_db']:.2f} dB to "
+                 f"{summary['null_error_db']:.2f} dB. Findings: "
+                 f"{html.escape('; '.join(r['findings']) or 'none beyond the uncertainty')}.</p>"
+                 "<table><tr><th>parameter</th><th>factor</th><th>uncertainty</th><th>prior range</th>"
+                 f"<th>scales</th></tr>{cells}</table>")
+    body = (f"<p>{html.escape(summary['verdict'])}</p>{add}{recal}<h2>Candidates, by evidence</h2>"
             "<table><tr><th>effect</th><th>signature</th><th>error ratio</th><th>dAIC</th><th>dBIC</th>"
             f"<th>held-out ratio</th><th>fitted</th><th>explains</th></tr>{rows}</table>"
             '<p><img src="candidates.png" style="max-width:1000px"></p>'

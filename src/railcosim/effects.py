@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 __all__ = ["Parameter", "Effect", "CATALOGUE", "effect", "apply_effects", "with_effects", "unit_values",
-           "present_values", "EffectError"]
+           "model_value", "present_values", "EffectError"]
 
 
 class EffectError(ValueError):
@@ -58,7 +58,7 @@ class Effect:
         return {p.name: p.guess for p in self.parameters}
 
 
-def _table(tables: dict, table: str, name: str, unit: str) -> Any:
+def model_value(tables: dict, table: str, name: str, unit: str) -> Any:
     """The value the model holds: the scenario's table, else the unit's start value."""
     from .build import default_start_values, read_unit
 
@@ -85,11 +85,11 @@ def _bending_units(v: dict, tables: dict) -> dict:
 
 
 def _bending_present(tables: dict) -> dict | None:
-    f = float(_table(tables, "carbody", "bending.frequency", "Carbody"))
+    f = float(model_value(tables, "carbody", "bending.frequency", "Carbody"))
     if f <= 0:
         return None
-    return {"frequency": f, "damping": float(_table(tables, "carbody", "bending.damping", "Carbody")),
-            "length": float(_table(tables, "carbody", "bending.length", "Carbody"))}
+    return {"frequency": f, "damping": float(model_value(tables, "carbody", "bending.damping", "Carbody")),
+            "length": float(model_value(tables, "carbody", "bending.length", "Carbody"))}
 
 
 def _flow_units(v: dict, tables: dict) -> dict:
@@ -97,14 +97,14 @@ def _flow_units(v: dict, tables: dict) -> dict:
 
 
 def _flow_present(tables: dict) -> dict | None:
-    if not _table(tables, "air_spring", "pipeFlow", "AirSpring"):
+    if not model_value(tables, "air_spring", "pipeFlow", "AirSpring"):
         return None
-    return {"pipe_length": float(_table(tables, "air_spring", "pipeLength", "AirSpring")),
-            "pipe_diameter": float(_table(tables, "air_spring", "pipeDiameter", "AirSpring"))}
+    return {"pipe_length": float(model_value(tables, "air_spring", "pipeLength", "AirSpring")),
+            "pipe_diameter": float(model_value(tables, "air_spring", "pipeDiameter", "AirSpring"))}
 
 
 def _blowoff_units(v: dict, tables: dict) -> dict:
-    a1 = float(_table(tables, "bogie", "secondaryDamper.a1", "Bogie"))
+    a1 = float(model_value(tables, "bogie", "secondaryDamper.a1", "Bogie"))
     knee, a2 = v["knee_velocity"], v["ratio"] * a1
     b2 = (a1 - a2) * knee  # continuous at the knee: a1 knee = a2 knee + b2
     return {"bogie": {"secondaryDamper.knee": knee, "secondaryDamper.a2": a2, "secondaryDamper.b2": b2,
@@ -112,7 +112,7 @@ def _blowoff_units(v: dict, tables: dict) -> dict:
 
 
 def _blowoff_present(tables: dict) -> dict | None:
-    get = {n: float(_table(tables, "bogie", f"secondaryDamper.{n}", "Bogie")) for n in ("a1", "knee", "a2", "b2")}
+    get = {n: float(model_value(tables, "bogie", f"secondaryDamper.{n}", "Bogie")) for n in ("a1", "knee", "a2", "b2")}
     if abs(get["a2"] - get["a1"]) <= 1e-9 * get["a1"] and abs(get["b2"]) <= 1e-9 * get["a1"]:
         return None
     return {"knee_velocity": get["knee"], "ratio": get["a2"] / get["a1"]}
@@ -127,23 +127,23 @@ def _roundness_units(v: dict, tables: dict) -> dict:
 
 
 def _roundness_present(tables: dict) -> dict | None:
-    a = float(_table(tables, "track_contact", "outOfRound.amplitude", "TrackContact"))
+    a = float(model_value(tables, "track_contact", "outOfRound.amplitude", "TrackContact"))
     if a <= 0:
         return None
-    return {"order": int(_table(tables, "track_contact", "outOfRound.order", "TrackContact")), "amplitude": a,
-            "phase_1": float(_table(tables, "track_contact", "outOfRound.phase[1]", "TrackContact")),
-            "phase_2": float(_table(tables, "track_contact", "outOfRound.phase[2]", "TrackContact"))}
+    return {"order": int(model_value(tables, "track_contact", "outOfRound.order", "TrackContact")), "amplitude": a,
+            "phase_1": float(model_value(tables, "track_contact", "outOfRound.phase[1]", "TrackContact")),
+            "phase_2": float(model_value(tables, "track_contact", "outOfRound.phase[2]", "TrackContact"))}
 
 
 def _buffer_units(v: dict, tables: dict) -> dict:
-    stop = float(_table(tables, "bogie", "buffer.stop", "Bogie"))
+    stop = float(model_value(tables, "bogie", "buffer.stop", "Bogie"))
     return {"bogie": {"buffer.gap": v["gap"], "buffer.forceFactor": v["force_factor"],
                       "buffer.stop": max(stop, v["gap"] + 0.01)}}
 
 
 def _buffer_present(tables: dict) -> dict | None:
-    return {"gap": float(_table(tables, "bogie", "buffer.gap", "Bogie")),
-            "force_factor": float(_table(tables, "bogie", "buffer.forceFactor", "Bogie"))}
+    return {"gap": float(model_value(tables, "bogie", "buffer.gap", "Bogie")),
+            "force_factor": float(model_value(tables, "bogie", "buffer.forceFactor", "Bogie"))}
 
 
 def _friction_units(v: dict, tables: dict) -> dict:
@@ -151,10 +151,10 @@ def _friction_units(v: dict, tables: dict) -> dict:
 
 
 def _friction_present(tables: dict) -> dict | None:
-    f = float(_table(tables, "bogie", "friction.force", "Bogie"))
+    f = float(model_value(tables, "bogie", "friction.force", "Bogie"))
     if f <= 0:
         return None
-    return {"force": f, "stiffness": float(_table(tables, "bogie", "friction.stiffness", "Bogie"))}
+    return {"force": f, "stiffness": float(model_value(tables, "bogie", "friction.stiffness", "Bogie"))}
 
 
 CATALOGUE: dict[str, Effect] = {e.name: e for e in (
