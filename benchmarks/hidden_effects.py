@@ -30,6 +30,8 @@ def _dampers(factor: float) -> str:
     return "".join(f'"secondaryDamper.{n}" = {factor * v!r}\n' for n, v in _DAMPER.items())
 
 
+_LINEAR = ('[bogie]\n"secondaryDamper.a2" = 61375.0\n"secondaryDamper.a3" = 61375.0\n"secondaryDamper.b2" = 0.0\n'
+           '"secondaryDamper.b3" = 0.0\n')
 # name: (the model's own tables, the hidden effect, speeds in km/h, record length in s, noise, what the truth adds
 # to MISMATCH's tables, what the diagnosis should say: the effect, or None for a control, and the factor a control
 # should name)
@@ -50,6 +52,11 @@ CASES = {
     "out-of-round order 4, 0.15 mm, at 80 and 56 km/h": ("", 'wheel_out_of_roundness = { order = 4, amplitude = '
                                                           '"0.15 mm", phase_1 = 0.7, phase_2 = -1.9 }', [80, 56],
                                                           20.0, 0.03, "", "wheel_out_of_roundness", None),
+    # the suite's other two cases (tests/test_diagnose.py), there against the candidates nearest them
+    "blow-off 40 mm/s against linear dampers": (_LINEAR, 'damper_blowoff = { knee_velocity = "40 mm/s", ratio = 0.35 }',
+                                                [80], 20.0, 0.03, "", "damper_blowoff", None),
+    "friction 3.5 kN": ("", 'suspension_friction = { force = "3.5 kN", stiffness = "1.5e6 N/m" }', [80], 20.0, 0.03,
+                        "", "suspension_friction", None),
     # controls: no effect, only parameters off; nothing may be claimed
     "control: the mismatches alone": ("", "", [80], 20.0, 0.03, "", None, None),
     "control: secondary dampers +10 %": ("", "", [80], 20.0, 0.03, _dampers(1.1), None, ("secondary_damping", 1.1)),
@@ -86,7 +93,8 @@ def run_case(name: str, folder: Path, seed: int = 0) -> dict:
 
 def main() -> int:
     p = argparse.ArgumentParser(prog="benchmarks/hidden_effects.py", description=__doc__.splitlines()[0])
-    p.add_argument("cases", nargs="*", help=f"cases (default: all): {', '.join(CASES)}")
+    names = ", ".join(CASES).replace("%", "%%")  # argparse formats help strings with %
+    p.add_argument("cases", nargs="*", help=f"cases (default: all): {names}")
     p.add_argument("--seeds", type=int, default=1, help="noise realisations of each case (default 1)")
     p.add_argument("--out", type=Path, help="also write the table as Markdown here")
     args = p.parse_args()

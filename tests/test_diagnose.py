@@ -84,35 +84,37 @@ def test_wheel_out_of_roundness_found_at_two_speeds(tmp_path, capsys):
     _accept(summary, "wheel_out_of_roundness", _add_and_compare(summary, records, tmp_path / "after", capsys))
 
 
+# The two amplitude-dependent effects against each other and against the effect nearest each (the buffer for the
+# blow-off, the pipe flow for the friction), to keep the suite's time; benchmarks/hidden_effects.py runs both cases
+# against the whole catalogue, with several noise seeds.
 def test_damper_blow_off_found_against_a_linear_damper_model(tmp_path, capsys):
     # the knee at 40 mm/s (60 mm/s before the dampers had their end bushes: in series with the bushes the dashpot
     # moves less than the carbody against the frame at the bogie's 5-12 Hz, the blow-off at 60 mm/s engages less
     # often, and its fit left 0.61 of the error against these mismatches; at 40 mm/s it leaves 0.48)
     model, records = _case(tmp_path, LINEAR_DAMPERS,
                            '[effects]\ndamper_blowoff = { knee_velocity = "40 mm/s", ratio = 0.35 }')
-    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys,
+                        effects="damper_blowoff,suspension_friction,lateral_buffer")
     _accept(summary, "damper_blowoff", _add_and_compare(summary, records, tmp_path / "after", capsys))
-    assert summary["claimed_values"]["knee_velocity"] == pytest.approx(0.04, rel=0.3)
+    # fitted jointly with the recalibrated dampers, the knee and the ratio are the truth's (the ratio is not
+    # asserted in the nominal fit, where it took up the dampers' mismatch: docs/measurements.md)
+    assert summary["claimed_values"]["knee_velocity"] == pytest.approx(0.04, rel=0.15)
+    assert summary["claimed_values"]["ratio"] == pytest.approx(0.35, rel=0.15)
 
 
 def test_friction_in_the_suspension_found(tmp_path, capsys):
     model, records = _case(tmp_path, "",
                            '[effects]\nsuspension_friction = { force = "3.5 kN", stiffness = "1.5e6 N/m" }')
-    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
+    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys,
+                        effects="suspension_friction,damper_blowoff,air_spring_flow")
     _accept(summary, "suspension_friction", _add_and_compare(summary, records, tmp_path / "after", capsys))
 
 
-def test_no_effect_is_claimed_when_the_truth_has_none(tmp_path, capsys):
-    model, records = _case(tmp_path, "", "")
-    summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
-    assert summary["claimed"] is None, summary["verdict"]
-    assert summary["verdict"].startswith("No candidate explains the residual")
-    assert not [f for f in summary["files"] if f.startswith("with_")]  # no scenario with an effect to add
-
-
 def test_a_damper_mismatch_is_a_parameter_finding_not_an_effect(tmp_path, capsys):
-    """The truth's secondary dampers are 10 % stiffer than the model's (and the small mismatches): the recalibrated
-    null names the dampers, within 5 % of the truth, and no effect is claimed (recalibrate.py)."""
+    """The control: a truth without any effect, its secondary dampers 10 % stiffer than the model's (and the small
+    mismatches). Against the whole catalogue no effect is claimed, and the recalibrated null names the dampers
+    within 5 % of the truth (recalibrate.py; benchmarks/hidden_effects.py runs the controls with several noise
+    seeds, and one with the mismatches alone)."""
     from railcosim.effects import model_value
 
     nominal = {f"secondaryDamper.{n}": float(model_value({}, "bogie", f"secondaryDamper.{n}", "Bogie"))
@@ -121,6 +123,8 @@ def test_a_damper_mismatch_is_a_parameter_finding_not_an_effect(tmp_path, capsys
     model, records = _case(tmp_path, "", "", mismatch=MISMATCH + stiffer)
     summary = _diagnose(model, records, tmp_path / "diagnosis", capsys)
     assert summary["claimed"] is None, summary["verdict"]
+    assert summary["verdict"].startswith("No candidate explains the residual")
+    assert not [f for f in summary["files"] if f.startswith("with_")]  # no scenario with an effect to add
     rec = summary["recalibration"]
     assert rec["parameters"]["secondary_damping"]["factor"] == pytest.approx(1.1, rel=0.05)
     assert any(f.startswith("secondary damper rates +") for f in rec["findings"]), rec["findings"]

@@ -38,7 +38,9 @@ __all__ = ["CLAIM", "Evidence", "Candidate", "signatures", "fit_candidate", "dia
 CLAIM = {"error_ratio": 0.75, "delta_bic": -10.0, "cv_ratio": 0.92, "signature": 0.15}
 BOUND_MARGIN = 0.01
 """A fitted value within this fraction of its range (on the fit's scale) from a bound is at the bound."""
-FIT_EVALUATIONS = 24        # simulations of the records per candidate, all told (scan, least squares, Jacobians)
+FIT_EVALUATIONS = 24        # simulations of the records per candidate at most (scan, least squares, Jacobians)
+FIT_TOLERANCE = 1e-3        # a fit has converged when a step lowers its squared error by less than this fraction,
+#                             or moves its parameters by less than this (relative, on the fit's 0-1 scale)
 SCAN_POINTS = 5             # points of the first parameter's range looked at before the local fit
 
 
@@ -59,6 +61,13 @@ class Target:
     measured: list[dict]          # per record: channel -> band powers
     measured_blocks: list[list]   # per record, per block: channel -> band powers
     noise: list[dict] = field(default_factory=list)  # per record: channel -> the sensor noise's band powers
+
+    def sensors(self) -> np.ndarray:
+        """The sensor of each cell (its index in the sensor map), in the order of cells_of: a sensor seen at two
+        speeds is one sensor."""
+        names = list(self.sensor_map.channels)
+        return np.concatenate([np.full(len(band_widths(m.fs)), names.index(name))
+                               for m in self.measurements for name in m.channels])
 
     def block_slices(self, n: int) -> list[slice]:
         edges = np.linspace(0, n, self.blocks + 1).astype(int)
@@ -349,6 +358,7 @@ class Candidate:
     why_not: list[str] = field(default_factory=list)
     at_bound: list[str] = field(default_factory=list)  # the fitted parameters that ran into their range's end
     step: list = field(default_factory=list)  # ln of the uncertain parameters' factors fitted with it
+    converged: bool = False          # the fit stopped at FIT_TOLERANCE, not at the end of its runs
 
 
 def _at_bound(name: str, values: dict) -> list[str]:
@@ -420,12 +430,13 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     values = {p.name: start[p.name] for p in e.parameters if p.name in e.fitted}
     # a third continuous parameter needs a few more runs for its Jacobian, an integer its neighbours
     max_evaluations += 6 * max(0, len(continuous) - 2) + 3 * len(integers)
+    converged = True
     try:
         values = _fit_stages(values, integers, continuous, evaluate)
     except _Budget:
-        pass
+        converged = False
     best_values, best, best_whole, _ = min(log, key=lambda item: float(np.sum(item[1] ** 2)))
-    return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best ** 2)),
+    return {"name": name, "values": {**fixed, **best_values}, "rss": float(np.sum(best ** 2)), "converged": converged,
             "step": linear.absorb(best_whole)[1].tolist(),
             "log": [(v, w.tolist(), b.tolist()) for v, _, w, b in log], "failed": failed}
 
@@ -457,7 +468,8 @@ def _fit_stages(values: dict, integers: list, continuous: list, evaluate) -> dic
     def residual(x):
         return evaluate({**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, x)}})[0]
 
-    result = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=0.03, x_scale=0.2)
+    result = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=0.03, x_scale=0.2, ftol=FIT_TOLERANCE,
+                           xtol=FIT_TOLERANCE)
     values = {**values, **{p.name: _from_x(p, xi) for p, xi in zip(continuous, result.x)}}
     evaluate(values, final=True)
     return values
@@ -594,7 +606,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
                       leave=False) as bar:
                 rec = recalibrate(scenario, base_whole, base_blocks,
                                   lambda models: runs.map(_cells_job, [(m, target) for m in models]),
-                                  progress=lambda i: bar.update(1))
+                                  sensors=target.sensors(), progress=lambda i: bar.update(1))
             null = checkpoint.put({"name": NULL, **rec.to_dict()})
         if recalibration:
             rec = Recalibration.from_dict({k: v for k, v in null.items() if k != "name"})
@@ -625,6 +637,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         c = cands[r["name"]]
         k = k_of[c.name]
         c.values, c.rss, c.evaluations, c.failed = r["values"], r["rss"], len(r["log"]), r["failed"]
+        c.converged = r.get("converged", False)
         c.step = r["step"]
         c.error_ratio = math.sqrt(c.rss / rss_null) if rss_null > 0 else 1.0
         c.delta_aic = n_cells * math.log(max(c.rss, 1e-300) / rss_null) + 2 * k
@@ -659,6 +672,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         "claimed": claimed.name if claimed else None,
         "claimed_values": claimed.values if claimed else None,
         "claimed_error_db": math.sqrt(claimed.rss / n_cells) if claimed else None,
+        "claimed_parameters": _claimed_parameters(claimed, rec) if claimed and rec else None,
         "verdict": verdict, "claim_rule": CLAIM,
         "evidence": {k: v for k, v in ev.__dict__.items()},
         "ranking": [{k: v for k, v in c.__dict__.items()} for c in ranking],
@@ -699,6 +713,14 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
 NULL = "_recalibration"   # the checkpoint's name for the recalibrated null
 
 
+def _claimed_parameters(c: Candidate, rec) -> dict:
+    """The uncertain parameters' factors fitted with the claimed effect, and the findings among them."""
+    from .recalibrate import UNCERTAIN, findings_of
+
+    return {"factors": {u.name: math.exp(x) for u, x in zip(UNCERTAIN, c.step)},
+            "findings": findings_of(c.step, rec.sd)}
+
+
 def _parameter_tables(scenario: Scenario, rec, claimed: Candidate | None = None) -> str:
     """The scenario tables that set the recalibrated parameters (with a claimed candidate: those fitted with it),
     leaving out the values the effect sets itself."""
@@ -734,7 +756,7 @@ class _Checkpoint:
         h = hashlib.sha256(json.dumps(scenario.data, sort_keys=True, default=str).encode())
         for p in [*paths, *(ensure_unit(u) for u in UNIT_TABLES)]:
             h.update(Path(p).read_bytes())
-        h.update(f"{budget} {recalibration and UNCERTAIN}".encode())
+        h.update(f"{budget} {FIT_TOLERANCE} {recalibration and UNCERTAIN}".encode())
         self.key = h.hexdigest()[:16]
         self.folder = out_dir.with_name(f".{out_dir.name}.refits")
 
@@ -787,29 +809,37 @@ def _effect_line(c: Candidate) -> str:
 
 def _verdict(claimed: Candidate | None, ranking: list[Candidate], rec, rss0: float, rss_null: float,
              n: int) -> str:
+    from .recalibrate import findings_of
+
     base, null = math.sqrt(rss0 / n), math.sqrt(rss_null / n)
-    words = []
-    if rec is not None:
-        words.append(f"The model's uncertain parameters refitted to the records: "
-                     + ("; ".join(rec.findings) if rec.findings else "none moves beyond its uncertainty")
-                     + f". The overall error falls from {base:.2f} dB to {null:.2f} dB with them"
-                     + (f" (at the end of their range: {'; '.join(rec.at_bound)})" if rec.at_bound else "") + ".")
     against = "the recalibrated model's" if rec is not None else "the model's"
     if claimed is None:
         top = ranking[0]
-        words.insert(0, f"No candidate explains the residual" + (" beyond the model's own parameters" if rec else "")
-                     + f" (overall error {null:.2f} dB).")
+        words = [f"No candidate explains the residual" + (" beyond the model's own parameters" if rec else "")
+                 + f" (overall error {null:.2f} dB)."]
+        if rec is not None:
+            words.append("The model's uncertain parameters refitted to the records: "
+                         + ("; ".join(rec.findings) if rec.findings else "none moves beyond its uncertainty")
+                         + f"; the overall error falls from {base:.2f} dB to {null:.2f} dB with them"
+                         + (f" (at the end of their range: {'; '.join(rec.at_bound)})" if rec.at_bound else "") + ".")
         words.append(f"The best, {top.title}, is not claimed: " + "; ".join(top.why_not) + ". What is left may be "
                      "noise, parameters outside the recalibrated set, or an effect the catalogue does not hold.")
         return " ".join(words)
     c = claimed
-    words.insert(0, f"The model lacks {c.title}" + (" (or has it with the wrong values)" if c.present else "") + ".")
-    words.append(f"Signature: {c.signature_reason}.")
+    words = [f"The model lacks {c.title}" + (" (or has it with the wrong values)" if c.present else "") + ".",
+             f"Signature: {c.signature_reason}."]
     fitted = {k: v for k, v in c.values.items() if k in effect(c.name).fitted}
     words.append(f"Refit: with {_fmt_values(c.name, fitted)} the overall error falls from {null:.2f} dB to "
-                 f"{null * c.error_ratio:.2f} dB ({c.error_ratio:.2f} of {against}); BIC {c.delta_bic:+.1f}, "
-                 f"AIC {c.delta_aic:+.1f} for its {len(effect(c.name).fitted)} parameters; held-out blocks: "
-                 f"{c.cv_ratio:.2f} of {against} error, better in {c.cv_blocks_better} of {c.cv_blocks}.")
+                 f"{null * c.error_ratio:.2f} dB ({c.error_ratio:.2f} of {against}"
+                 + (f", which is {base:.2f} dB as the model stands" if rec is not None else "")
+                 + f"); BIC {c.delta_bic:+.1f}, AIC {c.delta_aic:+.1f} for its {len(effect(c.name).fitted)} "
+                 f"parameters; held-out blocks: {c.cv_ratio:.2f} of {against} error, better in "
+                 f"{c.cv_blocks_better} of {c.cv_blocks}.")
+    if rec is not None:
+        # the parameters fitted with the effect, not the null's: those took up what they could of the effect
+        found = findings_of(c.step, rec.sd)
+        words.append("Fitted with it, the model's uncertain parameters: "
+                     + ("; ".join(found) if found else "none moves beyond its uncertainty") + ".")
     others = [o for o in ranking if o is not c][:2]
     if others:
         words.append("Next: " + "; ".join(f"{o.title} (error {o.error_ratio:.2f}, BIC {o.delta_bic:+.1f})"

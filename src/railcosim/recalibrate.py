@@ -24,7 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Uncertain", "UNCERTAIN", "Linear", "Recalibration", "scaled", "recalibrate"]
+__all__ = ["Uncertain", "UNCERTAIN", "Linear", "Recalibration", "scaled", "scaled_values", "recalibrate",
+           "findings_of"]
 
 STEP = 0.05          # forward-difference step of the Jacobian, in ln(factor): 5 %
 TOLERANCE = 0.01     # converged when an iteration lowers the RSS by less than this fraction ...
@@ -210,10 +211,11 @@ def prior_sd() -> np.ndarray:
     return (hi - lo) / 4.0
 
 
-def recalibrate(scenario, cells: np.ndarray, blocks: np.ndarray, run_many, progress=None) -> Recalibration:
+def recalibrate(scenario, cells: np.ndarray, blocks: np.ndarray, run_many, sensors: np.ndarray | None = None,
+                progress=None) -> Recalibration:
     """Refit the uncertain parameters of *scenario* to the records from the nominal model's *cells* and *blocks*
     (diagnose.residual_cells). *run_many(list of scenarios)* returns their (cells, blocks), in order (in parallel
-    where it can).
+    where it can). *sensors*: the sensor of each cell, for the uncertainty (below).
 
     The most probable factors under the prior (``prior_sd``, within the range): Gauss-Newton in ln(factor) with a
     forward-difference Jacobian, kept up to date by Broyden's update between Jacobians, so that a step costs one
@@ -277,27 +279,45 @@ def recalibrate(scenario, cells: np.ndarray, blocks: np.ndarray, run_many, progr
     n = r.size
     s2 = rss / max(n - k, 1)
     block_weight = math.sqrt(np.mean(blocks ** 2)) / prior_sd()
-    # two uncertainties of ln(factor), the larger kept: the posterior's, from the Jacobian with the cells taken as
-    # independent; and the jackknife's over the blocks (each left out in turn, the step refitted on the others),
-    # which sees what the first cannot: cells that move together, and a response that is not smooth
+    # three uncertainties of ln(factor), the largest kept: the posterior's, from the Jacobian with the cells taken
+    # as independent; and two jackknifes, which see what the first cannot (cells that move together, a response
+    # that is not smooth): over the time blocks, and over the sensors, each left out in turn and the step refitted
+    # on the others. A factor that one sensor alone moves is not a finding about the car.
     cov = s2 * np.linalg.inv(jac.T @ jac + np.diag(weight ** 2) * s2 / (rss0 / n))
     here = Linear(jac, jb, lo - p, hi - p, p, weight, block_weight)
     blocks_n = rb.shape[0]
-    steps = np.array([here.absorb(rb, rows=np.arange(blocks_n) != b)[1] for b in range(blocks_n)])
-    jackknife = np.sqrt((blocks_n - 1) / blocks_n * np.sum((steps - steps.mean(axis=0)) ** 2, axis=0))
-    sd = {u.name: float(max(math.sqrt(max(cov[i, i], 0.0)), jackknife[i])) for i, u in enumerate(UNCERTAIN)}
+    by_block = [here.absorb(rb, rows=np.arange(blocks_n) != b)[1] for b in range(blocks_n)]
+    by_sensor = [] if sensors is None else [
+        _map_step(jac[sensors != g], r[sensors != g], weight, p, lo, hi) for g in np.unique(sensors)]
+    sd = {u.name: float(max(math.sqrt(max(cov[i, i], 0.0)), _jackknife(by_block)[i], _jackknife(by_sensor)[i]))
+          for i, u in enumerate(UNCERTAIN)}
     margin = 0.01 * (hi - lo)
     at_bound = [f"{u.title} x {factors[u.name]:.3f} at the end of its range {u.low:g}-{u.high:g}"
                 for i, u in enumerate(UNCERTAIN) if p[i] < lo[i] + margin[i] or p[i] > hi[i] - margin[i]]
-    findings = []
-    for i, u in enumerate(UNCERTAIN):
-        f = factors[u.name]
-        if abs(f - 1.0) >= FINDING and abs(p[i]) >= FINDING_SD * sd[u.name]:
-            findings.append(f"{u.title} {100 * (f - 1):+.1f} % (+-{100 * sd[u.name]:.1f} %) of the scenario's")
+    findings = findings_of(p, sd)
     # the candidates are judged about the nominal model, with the Jacobian taken there (docs/measurements.md)
     linear = Linear(*nominal, lo, hi, np.zeros(k), weight, block_weight)
     return Recalibration(factors, sd, at_bound, findings, r, rb, rss0, rss, evaluations, iterations, converged,
                          linear, history)
+
+
+def findings_of(ln_factors, sd: dict[str, float]) -> list[str]:
+    """In words, the factors at least FINDING from 1 and FINDING_SD uncertainties *sd* (of ln(factor)) away."""
+    out = []
+    for x, u in zip(ln_factors, UNCERTAIN):
+        f = math.exp(x)
+        if abs(f - 1.0) >= FINDING and abs(x) >= FINDING_SD * sd[u.name]:
+            out.append(f"{u.title} {100 * (f - 1):+.1f} % (+-{100 * sd[u.name]:.1f} %) of the scenario's")
+    return out
+
+
+def _jackknife(steps: list) -> np.ndarray:
+    """The delete-one jackknife's standard deviation from the estimates with each group left out (0 for fewer than
+    two groups)."""
+    if len(steps) < 2:
+        return np.zeros(len(UNCERTAIN))
+    a = np.array(steps)
+    return np.sqrt((len(a) - 1) / len(a) * np.sum((a - a.mean(axis=0)) ** 2, axis=0))
 
 
 def _map_step(jac: np.ndarray, r: np.ndarray, weight: np.ndarray, p: np.ndarray, lo: np.ndarray,
