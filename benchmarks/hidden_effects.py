@@ -21,48 +21,68 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MAP = ROOT / "scenarios" / "measured-80kmh.toml"
-MISMATCH = '[carbody]\nmass = 32480.0\n[bogie]\n"primary.kz" = 703000.0\n'
+MISMATCH = {"carbody": {"mass": 32480.0}, "bogie": {"primary.kz": 703000.0}}
 _DAMPER = {"a1": 61375.0, "a2": 18221.0, "b2": 2157.7, "a3": 14143.0, "b3": -2361.6}  # the Bogie unit's law
 
 
-def _dampers(factor: float) -> str:
-    """The secondary dampers' law scaled by *factor*, as lines of the [bogie] table (after MISMATCH's)."""
-    return "".join(f'"secondaryDamper.{n}" = {factor * v!r}\n' for n, v in _DAMPER.items())
+def _dampers(factor: float) -> dict:
+    """The secondary dampers' law scaled by *factor*."""
+    return {"bogie": {f"secondaryDamper.{n}": factor * v for n, v in _DAMPER.items()}}
+
+
+def _tables(extra: dict) -> str:
+    """MISMATCH with *extra*'s values over it, as scenario tables."""
+    merged = {t: dict(v) for t, v in MISMATCH.items()}
+    for table, values in extra.items():
+        merged.setdefault(table, {}).update(values)
+    return "".join(f"[{t}]\n" + "".join(f'"{k}" = {v!r}\n' for k, v in values.items()) for t, values in merged.items())
 
 
 _LINEAR = ('[bogie]\n"secondaryDamper.a2" = 61375.0\n"secondaryDamper.a3" = 61375.0\n"secondaryDamper.b2" = 0.0\n'
            '"secondaryDamper.b3" = 0.0\n')
-# name: (the model's own tables, the hidden effect, speeds in km/h, record length in s, noise, what the truth adds
-# to MISMATCH's tables, what the diagnosis should say: the effect, or None for a control, and the factor a control
-# should name)
+# name: (the model's own tables, the hidden effect, speeds in km/h, record length in s, noise, what the truth sets
+# over MISMATCH's values, what the diagnosis should say: the effect, or None for a control, and the factor a
+# control should name)
 CASES = {
     "bending 7.5 Hz at 100 km/h": ("", 'carbody_bending = { frequency = "7.5 Hz", damping = 0.06 }', [100], 30.0, 0.05,
-                                   "", "carbody_bending", None),
+                                   {}, "carbody_bending", None),
     "eccentric wheels 0.25 mm": ("", 'wheel_out_of_roundness = { order = 1, amplitude = "0.25 mm" }', [80], 20.0,
-                                 0.03, "", "wheel_out_of_roundness", None),
+                                 0.03, {}, "wheel_out_of_roundness", None),
     "blow-off against Table 3's": ("", "damper_blowoff = { knee_velocity = 0.12, ratio = 0.15 }", [80], 20.0, 0.03,
-                                   "", "damper_blowoff", None),
-    "lateral buffer 3 mm": ("", 'lateral_buffer = { gap = "3 mm", force_factor = 3.0 }', [80], 20.0, 0.03, "",
+                                   {}, "damper_blowoff", None),
+    "lateral buffer 3 mm": ("", 'lateral_buffer = { gap = "3 mm", force_factor = 3.0 }', [80], 20.0, 0.03, {},
                             "lateral_buffer", None),
-    "lateral buffer 6 mm": ("", 'lateral_buffer = { gap = "6 mm", force_factor = 2.0 }', [80], 20.0, 0.03, "",
+    "lateral buffer 6 mm": ("", 'lateral_buffer = { gap = "6 mm", force_factor = 2.0 }', [80], 20.0, 0.03, {},
                             "lateral_buffer", None),
-    "pipe flow against a plain spring, 40 s": ("[air_spring]\npipeFlow = false\n", None, [80], 40.0, 0.03, "",
+    "pipe flow against a plain spring, 40 s": ("[air_spring]\npipeFlow = false\n", None, [80], 40.0, 0.03, {},
                                                "air_spring_flow", None),
     # the suite's case (tests/test_diagnose.py), there against the bending mode alone, here the whole catalogue
     "out-of-round order 4, 0.15 mm, at 80 and 56 km/h": ("", 'wheel_out_of_roundness = { order = 4, amplitude = '
                                                           '"0.15 mm", phase_1 = 0.7, phase_2 = -1.9 }', [80, 56],
-                                                          20.0, 0.03, "", "wheel_out_of_roundness", None),
+                                                          20.0, 0.03, {}, "wheel_out_of_roundness", None),
     # the suite's other two cases (tests/test_diagnose.py), there against the candidates nearest them
     "blow-off 40 mm/s against linear dampers": (_LINEAR, 'damper_blowoff = { knee_velocity = "40 mm/s", ratio = 0.35 }',
-                                                [80], 20.0, 0.03, "", "damper_blowoff", None),
+                                                [80], 20.0, 0.03, {}, "damper_blowoff", None),
     "friction 3.5 kN": ("", 'suspension_friction = { force = "3.5 kN", stiffness = "1.5e6 N/m" }', [80], 20.0, 0.03,
-                        "", "suspension_friction", None),
+                        {}, "suspension_friction", None),
+    "bending 9.5 Hz at 80 km/h": ("", 'carbody_bending = { frequency = "9.5 Hz", damping = 0.03 }', [80], 20.0, 0.03,
+                                  {}, "carbody_bending", None),
+    "friction 5 kN at 70 km/h": ("", 'suspension_friction = { force = "5 kN", stiffness = "2.5e6 N/m" }', [70], 20.0,
+                                 0.03, {}, "suspension_friction", None),
+    "blow-off 60 mm/s at 90 km/h against linear dampers": (_LINEAR, 'damper_blowoff = { knee_velocity = "60 mm/s", '
+                                                                    'ratio = 0.3 }', [90], 20.0, 0.03, {},
+                                                           "damper_blowoff", None),
     # controls: no effect, only parameters off; nothing may be claimed
-    "control: the mismatches alone": ("", "", [80], 20.0, 0.03, "", None, None),
+    "control: the mismatches alone": ("", "", [80], 20.0, 0.03, {}, None, None),
     "control: secondary dampers +10 %": ("", "", [80], 20.0, 0.03, _dampers(1.1), None, ("secondary_damping", 1.1)),
     "control: secondary dampers -10 %": ("", "", [80], 20.0, 0.03, _dampers(0.9), None, ("secondary_damping", 0.9)),
-    "control: air spring bag volume +15 %": ("", "", [80], 20.0, 0.03, "[air_spring]\nbagVolume = 0.0736\n", None,
+    "control: air spring bag volume +15 %": ("", "", [80], 20.0, 0.03, {"air_spring": {"bagVolume": 0.0736}}, None,
                                              ("air_spring_bag_volume", 1.15)),
+    "control: primary vertical stiffness +10 %": ("", "", [80], 20.0, 0.03, {"bogie": {"primary.kz": 751047.0}},
+                                                  None, ("primary_vertical_stiffness", 1.1)),
+    "control: carbody inertias -15 %": ("", "", [80], 20.0, 0.03,
+                                        {"carbody": {"inertia[1]": 25500.0, "inertia[2]": 584146.35,
+                                                     "inertia[3]": 584146.35}}, None, ("carbody_inertia", 0.85)),
 }
 
 
@@ -77,7 +97,7 @@ def run_case(name: str, folder: Path, seed: int = 0) -> dict:
     truth = folder / "truth.toml"
     # the pipe-flow case: the truth is the flagship itself, whose air springs have the flow
     truth.write_text(f'extends = "{MAP if effect is None else model}"\n'
-                     + (f"[effects]\n{effect}\n" if effect else "") + MISMATCH + extra)
+                     + (f"[effects]\n{effect}\n" if effect else "") + _tables(extra))
     records = [synthesize(load_scenario(truth, [f"simulation.speed_kmh={v}"]), folder / f"record_{v}.csv",
                           duration_s=duration, noise=noise, seed=11 + v + 100 * seed) for v in speeds]
     t0 = time.perf_counter()

@@ -52,6 +52,8 @@ _N = os.environ.get("RAILCOSIM_INPUT_FUZZ_EXAMPLES")
 EXAMPLES = {"scenario": int(_N or 30), "record": int(_N or 24), "fmu": int(_N or 20)}
 TIMEOUT = 45.0  # s, the bound on one run here (a run of the cut-short flagship takes about 3 s)
 PHASES = (Phase.explicit, Phase.generate) + ((Phase.shrink,) if os.environ.get("RAILCOSIM_INPUT_FUZZ_SHRINK") else ())
+# one worker of the suite runs the whole module, so that its harness (clean inputs made once) is set up once
+pytestmark = pytest.mark.xdist_group("input_fuzz")
 
 
 def fuzz_settings(kind: str):
