@@ -129,6 +129,8 @@ def test_a_damper_mismatch_is_a_parameter_finding_not_an_effect(tmp_path, capsys
     assert rec["parameters"]["secondary_damping"]["factor"] == pytest.approx(1.1, rel=0.05)
     assert any(f.startswith("secondary damper rates +") for f in rec["findings"]), rec["findings"]
     assert "secondary damper rates" in summary["verdict"]
+    report = (tmp_path / "diagnosis" / "report.html").read_text()
+    assert "the model recalibrated" in report and "secondaryDamper.a1" in report  # the factors' table
     # the file to run next holds the refitted dampers, and the model with them is closer to the records
     refitted = load_scenario(tmp_path / "diagnosis" / "recalibrated.toml")
     a1 = float(refitted.get("bogie")["secondaryDamper.a1"])
