@@ -110,14 +110,15 @@ _LINEAR = ("jacobian", "block_jacobians", "low", "high", "point", "weight", "blo
 
 @dataclass
 class Linear:
-    """The cells' response to the uncertain parameters about the recalibrated point: E(p* + d) = E(p*) + J d, with
-    d (ln factors) within the prior range. ``absorb`` gives what a parameter step cannot explain."""
+    """The cells' response to the uncertain parameters about a point p (ln factors): E(p + d) = E(p) + J d, with
+    p + d within the prior range. The point is the nominal model for judging the candidates, the current iterate
+    inside the fit. ``absorb`` gives what a parameter step cannot explain."""
 
     jacobian: np.ndarray          # cells x k, dE_b/d ln(factor), dB
     block_jacobians: np.ndarray   # blocks x cells x k
-    low: np.ndarray               # the step's bounds from the recalibrated point (ln)
+    low: np.ndarray               # the step's bounds from the point (ln)
     high: np.ndarray
-    point: np.ndarray             # the recalibrated point, ln(factor)
+    point: np.ndarray             # the point, ln(factor)
     weight: np.ndarray            # the prior's weight on ln(factor), dB: the cells' error over the prior's sd
     block_weight: np.ndarray      # the same for the cells of the blocks (shorter, so each less certain)
 
@@ -164,7 +165,7 @@ class Recalibration:
     sd: dict[str, float]              # standard deviation of ln(factor), about its relative uncertainty
     at_bound: list[str]
     findings: list[str]               # in words, the factors the records move
-    cells: np.ndarray                 # E_b of the recalibrated model
+    cells: np.ndarray                 # E_b of the recalibrated model (its own runs)
     blocks: np.ndarray
     rss_nominal: float
     rss: float
