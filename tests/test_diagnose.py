@@ -170,16 +170,15 @@ def test_the_recalibration_finds_the_factors_of_a_linear_model():
             return out
 
         (cells0, blocks0), = run_many([scenario])
-        return recalibrate(scenario, cells0, blocks0, run_many)
+        return recalibrate(scenario, cells0, blocks0, run_many, sensors=np.repeat(np.arange(6), cells // 6))
 
-    rec = fit([1.03, 1.0, 0.9, 1.0, 1.0, 1.0, 1.0, 1.1])
+    truth = [1.03, 1.0, 0.9, 1.0, 1.0, 1.0, 1.0, 1.1]
+    rec = fit(truth)
     assert rec.converged and rec.rss < 0.01 * rec.rss_nominal and rec.at_bound == []
-    f = rec.factors
-    assert f["carbody_mass"] == pytest.approx(1.03, rel=0.005)
-    assert f["primary_vertical_stiffness"] == pytest.approx(0.9, rel=0.005)
-    assert f["secondary_damping"] == pytest.approx(1.1, rel=0.005)
-    assert f["carbody_inertia"] == pytest.approx(1.0, abs=0.005)
-    assert all(0 < sd < 0.01 for sd in rec.sd.values())
+    # each factor the truth's within three of its stated uncertainties: neither biased by the prior nor overconfident
+    for u, t in zip(UNCERTAIN, truth):
+        assert abs(math.log(rec.factors[u.name] / t)) <= 3 * rec.sd[u.name], (u.name, rec.factors, rec.sd)
+    assert all(0 < sd < 0.005 for sd in rec.sd.values())
     assert sorted(x.split(" +")[0].split(" -")[0] for x in rec.findings) == [
         "carbody mass", "primary vertical stiffness", "secondary damper rates"]
     # the carbody's mass beyond its prior's range (0.9-1.1): the fit stops at the end and says so
@@ -259,14 +258,15 @@ def test_the_refits_run_on_a_dask_cluster_as_they_do_here(tmp_path):
     from distributed import Client, LocalCluster
 
     from railcosim.compare import load_measurements, record_speed, run_comparisons
-    from railcosim.diagnose import _cells_job, _Runs, _target, diagnose_scenario, residual_cells
+    from railcosim.diagnose import _cells_job, _Runs, _target, cells_of, diagnose_scenario, residual_cells
 
     record = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
     scenario = load_scenario(MAP)
     kwargs = dict(candidates=["lateral_buffer"], show_progress=False, max_evaluations=3, recalibration=False)
     here = diagnose_scenario(scenario, [record], tmp_path / "here", workers=1, **kwargs)
     sensor_map, measurements = load_measurements(scenario, [record])
-    target = _target(sensor_map, measurements, run_comparisons(scenario, sensor_map, measurements))
+    comparisons = run_comparisons(scenario, sensor_map, measurements)
+    target = _target(sensor_map, measurements, comparisons)
     target.speeds = [record_speed(scenario, m) for m in measurements]
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
@@ -275,5 +275,9 @@ def test_the_refits_run_on_a_dask_cluster_as_they_do_here(tmp_path):
         there = diagnose_scenario(scenario, [record], tmp_path / "there", scheduler=client, **kwargs)
     local_whole, local_blocks = residual_cells(scenario, target)
     assert np.array_equal(whole, local_whole) and np.array_equal(blocks, local_blocks)
+    # the fits' runs (as long as the record needs) give the cells of the comparison's longer run: the nominal point
+    # the recalibration's Jacobian is taken from is the same model as its other columns
+    compared_whole, compared_blocks = cells_of(target, [c.simulated for c in comparisons])
+    assert np.allclose(compared_whole, local_whole, atol=1e-9) and np.allclose(compared_blocks, local_blocks, atol=1e-9)
     assert there["ranking"][0]["values"] == here["ranking"][0]["values"]
     assert there["ranking"][0]["rss"] == here["ranking"][0]["rss"]

@@ -481,8 +481,15 @@ def _fit_job(job, fmus=None):
 
 
 def _cells_job(job, fmus=None):
+    """A run of the recalibration: its cells, or (None, None) for a set the units refuse or a run that diverged."""
+    from .master import SimulationError
+    from .units import UnitError
+
     scenario, target = job
-    return residual_cells(scenario, target, fmus)
+    try:
+        return residual_cells(scenario, target, fmus)
+    except (SimulationError, UnitError, ValueError):
+        return None, None
 
 
 def _on_worker(fn, job, files: dict[str, bytes]):
@@ -820,7 +827,8 @@ def _verdict(claimed: Candidate | None, ranking: list[Candidate], rec, rss0: flo
         if rec is not None:
             words.append("The model's uncertain parameters refitted to the records: "
                          + ("; ".join(rec.findings) if rec.findings else "none moves beyond its uncertainty")
-                         + f"; the overall error falls from {base:.2f} dB to {null:.2f} dB with them"
+                         + f"; the overall error falls from {base:.2f} dB to {math.sqrt(rec.rss / n):.2f} dB with "
+                         "them"
                          + (f" (at the end of their range: {'; '.join(rec.at_bound)})" if rec.at_bound else "") + ".")
         words.append(f"The best, {top.title}, is not claimed: " + "; ".join(top.why_not) + ". What is left may be "
                      "noise, parameters outside the recalibrated set, or an effect the catalogue does not hold.")
@@ -895,7 +903,8 @@ def _report(summary: dict, ranking: list[Candidate]) -> str:
                  f"uncertain parameters are refitted to the records ({r['evaluations']} runs, "
                  f"{'converged' if r['converged'] else 'stopped at its limit of Jacobians'}); the candidates are "
                  f"judged against it. The overall error goes from {summary['overall_error_db']:.2f} dB to "
-                 f"{summary['null_error_db']:.2f} dB. Findings: "
+                 f"{summary['overall_error_db'] * r['error_ratio']:.2f} dB with the factors below (in the linear model "
+                 f"the candidates are judged in, {summary['null_error_db']:.2f} dB). Findings: "
                  f"{html.escape('; '.join(r['findings']) or 'none beyond the uncertainty')}.</p>"
                  "<table><tr><th>parameter</th><th>factor</th><th>uncertainty</th><th>prior range</th>"
                  f"<th>scales</th></tr>{cells}</table>")

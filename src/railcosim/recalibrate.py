@@ -28,7 +28,7 @@ __all__ = ["Uncertain", "UNCERTAIN", "Linear", "Recalibration", "scaled", "scale
            "findings_of"]
 
 STEP = 0.05          # forward-difference step of the Jacobian, in ln(factor): 5 %
-TOLERANCE = 0.01     # converged when an iteration lowers the RSS by less than this fraction ...
+TOLERANCE = 0.01     # converged when a step lowers the objective (RSS and prior) by less than this fraction ...
 MIN_STEP = 0.005     # ... or moves no factor by more than this (in ln)
 MAX_ITERATIONS = 3   # Jacobians at most
 SHRINK = (1.0, 0.5, 0.25)  # the fractions of a Gauss-Newton step tried, in turn
@@ -227,15 +227,18 @@ def recalibrate(scenario, cells: np.ndarray, blocks: np.ndarray, run_many, senso
     p = np.zeros(k)
     r, rb = cells, blocks
     rss0 = rss = float(np.sum(r ** 2))
-    # the prior's weight against the cells: their error variance (the nominal model's) over the prior's
-    weight = math.sqrt(rss0 / r.size) / prior_sd()
     history, evaluations, iterations, converged = [rss], 0, 0, False
+
+    def weight_of(res):
+        """The prior's weight against the cells: their error (the current model's) over the prior's sd, so that
+        the objective is the posterior's, with the cells' variance estimated as the fit goes."""
+        return math.sqrt(float(np.mean(res ** 2))) / prior_sd()
 
     def at(x):
         return scaled(scenario, {u.name: math.exp(xi) for u, xi in zip(UNCERTAIN, x)})
 
-    def objective(res, x):
-        return float(np.sum(res ** 2) + np.sum((weight * x) ** 2))
+    def objective(res, x, weight):
+        return math.inf if res is None else float(np.sum(res ** 2) + np.sum((weight * x) ** 2))
 
     jac = jb = None
     taken = True  # the Jacobian is to be taken (again) at p
@@ -247,23 +250,29 @@ def recalibrate(scenario, cells: np.ndarray, blocks: np.ndarray, run_many, senso
             h = np.where(p + STEP <= hi, STEP, -STEP)  # inward at the upper end of a range
             runs = run_many([at(p + h[i] * np.eye(k)[i]) for i in range(k)])
             evaluations += k
-            jac = np.stack([(w - r) / h[i] for i, (w, _) in enumerate(runs)], axis=1)
-            jb = np.stack([(b - rb) / h[i] for i, (_, b) in enumerate(runs)], axis=2)
+            # a run the units refused (None) leaves its factor where it is: its column is zero, the prior holds it
+            jac = np.stack([(w - r) / h[i] if w is not None else np.zeros_like(r)
+                            for i, (w, _) in enumerate(runs)], axis=1)
+            jb = np.stack([(b - rb) / h[i] if b is not None else np.zeros_like(rb)
+                           for i, (_, b) in enumerate(runs)], axis=2)
             if iterations == 1:
                 nominal = (jac, jb)
             if progress:
                 progress(iterations)
+        weight = weight_of(r)
         d = _map_step(jac, r, weight, p, lo, hi)
-        before = objective(r, p)
-        for shrink in SHRINK:  # a line search back along the step where the cells are not linear enough
+        last = np.max(np.abs(d)) < MIN_STEP  # a step this small is the fit's last: one run, then it stops
+        before = objective(r, p, weight)
+        for shrink in SHRINK[:1] if last else SHRINK:  # a line search back along the step, where the cells are
+            #                                            not linear enough
             (w, b), = run_many([at(p + shrink * d)])
             evaluations += 1
-            after = objective(w, p + shrink * d)
+            after = objective(w, p + shrink * d, weight)
             if after < before:
                 d = shrink * d
                 break
         if after >= before:
-            if taken:  # a failed step straight from a new Jacobian: p is the best this model of the cells gives
+            if taken or last:  # a failed step from a new Jacobian, or a last one: p is the best there is
                 converged = True
                 break
             taken = True  # a failed step from an updated Jacobian: take a new one
@@ -279,12 +288,12 @@ def recalibrate(scenario, cells: np.ndarray, blocks: np.ndarray, run_many, senso
     factors = {u.name: math.exp(x) for u, x in zip(UNCERTAIN, p)}
     n = r.size
     s2 = rss / max(n - k, 1)
-    block_weight = math.sqrt(np.mean(blocks ** 2)) / prior_sd()
+    weight, block_weight = weight_of(r), weight_of(rb)
     # three uncertainties of ln(factor), the largest kept: the posterior's, from the Jacobian with the cells taken
     # as independent; and two jackknifes, which see what the first cannot (cells that move together, a response
     # that is not smooth): over the time blocks, and over the sensors, each left out in turn and the step refitted
     # on the others. A factor that one sensor alone moves is not a finding about the car.
-    cov = s2 * np.linalg.inv(jac.T @ jac + np.diag(weight ** 2) * s2 / (rss0 / n))
+    cov = np.linalg.inv(jac.T @ jac / max(s2, 1e-300) + np.diag(1.0 / prior_sd() ** 2))
     here = Linear(jac, jb, lo - p, hi - p, p, weight, block_weight)
     blocks_n = rb.shape[0]
     by_block = [here.absorb(rb, rows=np.arange(blocks_n) != b)[1] for b in range(blocks_n)]
