@@ -22,12 +22,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 MAP = ROOT / "scenarios" / "measured-80kmh.toml"
 MISMATCH = {"carbody": {"mass": 32480.0}, "bogie": {"primary.kz": 703000.0}}
-_DAMPER = {"a1": 61375.0, "a2": 18221.0, "b2": 2157.7, "a3": 14143.0, "b3": -2361.6}  # the Bogie unit's law
-
-
 def _dampers(factor: float) -> dict:
-    """The secondary dampers' law scaled by *factor*."""
-    return {"bogie": {f"secondaryDamper.{n}": factor * v for n, v in _DAMPER.items()}}
+    """The Bogie unit's secondary damper law scaled by *factor*."""
+    from railcosim.effects import model_value
+
+    names = [f"secondaryDamper.{n}" for n in ("a1", "a2", "b2", "a3", "b3")]
+    return {"bogie": {name: factor * float(model_value({}, "bogie", name, "Bogie")) for name in names}}
 
 
 def _tables(extra: dict) -> str:

@@ -670,7 +670,8 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     ranking = sorted(cands.values(), key=lambda c: (bool(c.at_bound), -c.evidence))
     top = ranking[0]
     claimed = top if top.explains else None
-    verdict = _verdict(claimed, ranking, rec, rss0, rss_null, n_cells)
+    claimed_parameters = _claimed_parameters(claimed, rec) if claimed and rec else None
+    verdict = _verdict(claimed, ranking, rec, rss0, rss_null, n_cells, claimed_parameters)
     summary = {
         "scenario": str(scenario.path), "measurements": [str(p) for p in paths],
         "overall_error_db": math.sqrt(rss0 / n_cells), "cells": n_cells, "blocks": target.blocks,
@@ -679,7 +680,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         "claimed": claimed.name if claimed else None,
         "claimed_values": claimed.values if claimed else None,
         "claimed_error_db": math.sqrt(claimed.rss / n_cells) if claimed else None,
-        "claimed_parameters": _claimed_parameters(claimed, rec) if claimed and rec else None,
+        "claimed_parameters": claimed_parameters,
         "verdict": verdict, "claim_rule": CLAIM,
         "evidence": {k: v for k, v in ev.__dict__.items()},
         "ranking": [{k: v for k, v in c.__dict__.items()} for c in ranking],
@@ -815,9 +816,7 @@ def _effect_line(c: Candidate) -> str:
 
 
 def _verdict(claimed: Candidate | None, ranking: list[Candidate], rec, rss0: float, rss_null: float,
-             n: int) -> str:
-    from .recalibrate import findings_of
-
+             n: int, claimed_parameters: dict | None = None) -> str:
     base, null = math.sqrt(rss0 / n), math.sqrt(rss_null / n)
     against = "the recalibrated model's" if rec is not None else "the model's"
     if claimed is None:
@@ -845,7 +844,7 @@ def _verdict(claimed: Candidate | None, ranking: list[Candidate], rec, rss0: flo
                  f"{c.cv_blocks_better} of {c.cv_blocks}.")
     if rec is not None:
         # the parameters fitted with the effect, not the null's: those took up what they could of the effect
-        found = findings_of(c.step, rec.sd)
+        found = claimed_parameters["findings"]
         words.append("Fitted with it, the model's uncertain parameters: "
                      + ("; ".join(found) if found else "none moves beyond its uncertainty") + ".")
     others = [o for o in ranking if o is not c][:2]

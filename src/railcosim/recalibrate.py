@@ -78,16 +78,11 @@ UNCERTAIN: tuple[Uncertain, ...] = (
 
 def scaled(scenario, factors: dict[str, float]):
     """A copy of *scenario* with the units' values of each uncertain parameter multiplied by its factor."""
-    from .effects import model_value
     from .scenario import Scenario
 
     data = copy.deepcopy(scenario.data)
-    for u in UNCERTAIN:
-        f = factors.get(u.name, 1.0)
-        if f == 1.0:
-            continue
-        for var in u.variables:
-            data.setdefault(u.table, {})[var] = f * float(model_value(scenario.data, u.table, var, u.unit))
+    for table, values in scaled_values(scenario, factors).items():
+        data.setdefault(table, {}).update(values)
     return Scenario(path=scenario.path, data=data, text=scenario.text, origins=dict(scenario.origins),
                     base_data=scenario.base_data)
 
@@ -99,7 +94,7 @@ def scaled_values(scenario, factors: dict[str, float]) -> dict[str, dict[str, fl
     out: dict[str, dict[str, float]] = {}
     for u in UNCERTAIN:
         f = factors.get(u.name, 1.0)
-        if abs(f - 1.0) > 1e-12:
+        if f != 1.0:
             for var in u.variables:
                 out.setdefault(u.table, {})[var] = f * float(model_value(scenario.data, u.table, var, u.unit))
     return out
