@@ -24,8 +24,8 @@ SETS = [(40.0, 2.2, 40.0), (80.0, 1.78, 200.0), (20.0, 0.4, 10.0), (80.0, 8.0, 1
 
 
 def wz(diameter_mm: float, length_m: float, volume_l: float, duration_s: float) -> float:
-    from railcosim.scenario import load_scenario
-    from railcosim.simulate import run_scenario
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     sets = [f"air_spring.pipeDiameter={diameter_mm / 1e3!r}", f"air_spring.pipeLength={length_m!r}",
             f"air_spring.reservoirVolume={volume_l / 1e3!r}", f"simulation.duration_s={duration_s!r}"]

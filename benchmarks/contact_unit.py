@@ -109,7 +109,7 @@ def unit_at(rev: str, out_dir: Path) -> Path:
     subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-f", str(tree), rev], check=True,
                    capture_output=True)
     try:
-        code = ("import sys; sys.path.insert(0, 'src'); from railcosim.build import build_unit; "
+        code = ("import sys; sys.path.insert(0, 'src'); from railcosim.fmi.build import build_unit; "
                 f"print(build_unit('TrackContact', {str(out_dir / rev)!r}))")
         built = subprocess.run([sys.executable, "-c", code], cwd=tree, check=True, capture_output=True, text=True,
                                env={**{k: v for k, v in os.environ.items()
@@ -129,11 +129,12 @@ def real_names(fmu: Path) -> list[str]:
 
 def flagship_states(duration: float) -> dict[str, np.ndarray]:
     """Every Real of the four wheelsets at every macro step of the flagship (today's units): name -> (rows,)."""
-    from railcosim.build import ensure_unit
-    from railcosim.master import Master
-    from railcosim.scenario import load_scenario
-    from railcosim.simulate import settings_of, track_of
-    from railcosim.vehicle import vehicle_system
+    from railcosim.fmi.build import ensure_unit
+    from railcosim.cosim.master import Master
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.simulate import track_of
+    from railcosim.vehicle.settings import settings_of
+    from railcosim.vehicle.car import vehicle_system
 
     scenario = load_scenario(SCENARIO, [f"simulation.duration_s={duration}"])
     s = settings_of(scenario)
@@ -147,7 +148,7 @@ def flagship_states(duration: float) -> dict[str, np.ndarray]:
 
 def harness(fmu: Path, states: dict[str, np.ndarray], work: Path) -> Path:
     """The C program of *fmu*'s own sources that calls its unit_derivatives on *states* (its folder)."""
-    from railcosim.build import _compiler, compile_flags, fmi_include_dir
+    from railcosim.fmi.build import _compiler, compile_flags, fmi_include_dir
 
     src = Path(tempfile.mkdtemp(prefix="harness-", dir=work))
     with zipfile.ZipFile(fmu) as z:
@@ -185,8 +186,8 @@ def derivative_cost(src: Path, passes: int) -> tuple[float, dict]:
 
 def in_car(fmu: Path | None, duration: float) -> dict:
     """The flagship's summary with *fmu* as its TrackContact (today's when None)."""
-    from railcosim.scenario import load_scenario
-    from railcosim.simulate import run_scenario
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     scenario = load_scenario(SCENARIO, [f"simulation.duration_s={duration}", "simulation.settle_s=5.0"])
     with tempfile.TemporaryDirectory() as out:
@@ -217,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--states", type=Path, help="keep the recorded states in this .npz, and read them from it "
                                                     "when it exists (for repeated runs while changing the unit)")
     args = parser.parse_args(argv)
-    from railcosim.build import ensure_unit
+    from railcosim.fmi.build import ensure_unit
 
     today_fmu = ensure_unit("TrackContact")
     if args.states and args.states.is_file():

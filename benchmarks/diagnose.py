@@ -24,8 +24,8 @@ RECORD = ROOT / "data" / "measurements" / "ride-test-80kmh.csv"
 
 
 def compare_seconds() -> float:
-    from railcosim.compare import compare_scenario
-    from railcosim.scenario import load_scenario
+    from railcosim.measure.compare import compare_scenario
+    from railcosim.scenario.files import load_scenario
 
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()
@@ -35,8 +35,8 @@ def compare_seconds() -> float:
 
 def diagnose_seconds(workers: int, recalibration: bool = True) -> tuple[float, int, int]:
     """Wall time, the candidates' simulations, the recalibration's."""
-    from railcosim.diagnose import diagnose_scenario
-    from railcosim.scenario import load_scenario
+    from railcosim.measure.diagnose import diagnose_scenario
+    from railcosim.scenario.files import load_scenario
 
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()

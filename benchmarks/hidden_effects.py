@@ -24,7 +24,7 @@ MAP = ROOT / "scenarios" / "measured-80kmh.toml"
 MISMATCH = {"carbody": {"mass": 32480.0}, "bogie": {"primary.kz": 703000.0}}
 def _dampers(factor: float) -> dict:
     """The Bogie unit's secondary damper law scaled by *factor*."""
-    from railcosim.effects import model_value
+    from railcosim.scenario.effects import model_value
 
     names = [f"secondaryDamper.{n}" for n in ("a1", "a2", "b2", "a3", "b3")]
     return {"bogie": {name: factor * float(model_value({}, "bogie", name, "Bogie")) for name in names}}
@@ -87,9 +87,9 @@ CASES = {
 
 
 def run_case(name: str, folder: Path, seed: int = 0) -> dict:
-    from railcosim.diagnose import diagnose_scenario
-    from railcosim.scenario import load_scenario
-    from railcosim.synthetic import synthesize
+    from railcosim.measure.diagnose import diagnose_scenario
+    from railcosim.scenario.files import load_scenario
+    from railcosim.measure.synthetic import synthesize
 
     own, effect, speeds, duration, noise, extra, expected, finding = CASES[name]
     model = folder / "model.toml"

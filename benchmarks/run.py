@@ -16,7 +16,7 @@ Each figure is the median of N runs (default 3), all measured side by side in th
 - how the cost grows with the simulated duration (the flagship at 10, 20, 40 s) and with the number of units (N air
   springs under the master, N = 1 ... 32, 20000 steps each);
 - the wheel-rail contact three ways, calls per second and error against the search: the contact search, the
-  table the unit uses, the paper's neural net (railcosim.contact.report);
+  table the unit uses, the paper's neural net (railcosim.vehicle.contact.report);
 - the rig sweep of the reservoir volume (the paper's Fig. 21, 7 volumes x 24 frequencies);
 - GA evaluations per second with 1 and 2 local workers (six flagship evaluations each, no cache).
 The contact unit against an earlier commit's is benchmarks/contact_unit.py.
@@ -48,9 +48,9 @@ def flagship_loop(use_kernel: bool, duration: float = 20.0, monolithic: int | No
     """The summary of a flagship run in this process (its figures only: no files), with the master's C kernel or
     its Python loop; with *monolithic*, the monolithic reference with that many RK4 steps per macro step. The
     second and later runs of a process are warm: the track's realisation is kept."""
-    from railcosim import master as master_module
-    from railcosim.scenario import load_scenario
-    from railcosim.simulate import run_scenario
+    from railcosim.cosim import master as master_module
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     original = master_module.Master.__init__
 
@@ -100,7 +100,7 @@ double plain_loop(void *c, set_real set, do_step step, get_real get, const unsig
 
 def _plain_loop():
     """The plain C loop through the FMU's function pointers, compiled once per run."""
-    from railcosim.build import _compiler
+    from railcosim.fmi.build import _compiler
 
     work = Path(tempfile.mkdtemp(prefix="railcosim-bench-"))
     (work / "loop.c").write_text(PLAIN_C_LOOP)
@@ -115,7 +115,7 @@ def _plain_loop():
 
 
 def _loop(lib, u, in_vr, n_in, values, out_vr, n_out, outputs, n: int, h: float, t0: float = 0.0) -> float:
-    from railcosim.master_kernel import _address  # a function's address, as the kernel takes it
+    from railcosim.cosim.kernel import _address  # a function's address, as the kernel takes it
 
     d = u._dll
     def p(a):
@@ -132,9 +132,9 @@ def _loop(lib, u, in_vr, n_in, values, out_vr, n_out, outputs, n: int, h: float,
 def unit_steps(n: int = 20000, h: float = 1e-3) -> dict[str, float]:
     """Seconds per fmi2DoStep of h of each unit at the flagship's integrator step and at rest, from a plain C loop
     of doStep calls alone (no exchange, no Python in the loop)."""
-    from railcosim.build import ensure_unit
-    from railcosim.scenario import load_scenario
-    from railcosim.units import Unit
+    from railcosim.fmi.build import ensure_unit
+    from railcosim.scenario.files import load_scenario
+    from railcosim.fmi.units import Unit
 
     lib = _plain_loop()
     flagship = load_scenario(ROOT / "scenarios" / "straight-80kmh.toml")
@@ -157,9 +157,9 @@ def same_work(n: int = 20000, h: float = 1e-3) -> dict[str, float]:
     from fmpy import simulate_fmu
     from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
-    from railcosim.build import ensure_unit
-    from railcosim.master import Component, Connection, Master, Source, System
-    from railcosim.units import Unit
+    from railcosim.fmi.build import ensure_unit
+    from railcosim.cosim.master import Component, Connection, Master, Source, System
+    from railcosim.fmi.units import Unit
 
     fmu = ensure_unit("Carbody")
     inputs = dict(UNITS[0][2])
@@ -223,8 +223,8 @@ def duration_scaling(durations=(10.0, 20.0, 40.0)) -> dict[float, float]:
 def unit_count_scaling(counts=(1, 2, 4, 8, 16, 32), duration: float = 20.0) -> dict[int, float]:
     """Seconds per macro step (1 ms) of N unconnected air springs under the master (C kernel), over 20000 steps:
     long enough that the per-step cost, not the run's fixed cost, is what the figure shows."""
-    from railcosim.build import ensure_unit
-    from railcosim.master import Component, Master, System
+    from railcosim.fmi.build import ensure_unit
+    from railcosim.cosim.master import Component, Master, System
 
     fmu = ensure_unit("AirSpring")
     out = {}
@@ -237,7 +237,7 @@ def unit_count_scaling(counts=(1, 2, 4, 8, 16, 32), duration: float = 20.0) -> d
 
 def contact_three_ways() -> dict:
     """Calls per second and errors of the contact search, the table and the neural net (about 2 minutes)."""
-    from railcosim.contact import report
+    from railcosim.vehicle.contact import report
 
     r = report()
     rates = r["rates_per_second"]
@@ -249,9 +249,9 @@ def contact_three_ways() -> dict:
 
 
 def rig_sweep_seconds() -> float:
-    from railcosim.paths import scenarios_dir
-    from railcosim.rig import run_rig_scenario
-    from railcosim.scenario import load_scenario
+    from railcosim.common.paths import scenarios_dir
+    from railcosim.airspring.rig import run_rig_scenario
+    from railcosim.scenario.files import load_scenario
 
     with tempfile.TemporaryDirectory() as out:
         return run_rig_scenario(load_scenario(scenarios_dir() / "airspring-reservoir-volume.toml"), out,
@@ -260,8 +260,8 @@ def rig_sweep_seconds() -> float:
 
 def ga_evaluations_per_second(workers: int, n: int = 6) -> float:
     """Flagship GA evaluations per second on *workers* local processes (distinct sets, no cache)."""
-    from railcosim.evaluation import Evaluator
-    from railcosim.genome import encode
+    from railcosim.optimize.evaluation import Evaluator
+    from railcosim.optimize.genome import encode
 
     genomes = [encode(20 + 12 * k, 40 + 150 * k, 10 + 35 * k) for k in range(n)]
     with Evaluator(ROOT / "scenarios" / "straight-80kmh.toml", [], cache=None, workers=workers) as evaluate:
@@ -276,8 +276,8 @@ def ga_evaluations_per_second(workers: int, n: int = 6) -> float:
 
 
 def peak_memory_mb() -> float:
-    code = ("import resource, tempfile; from railcosim.scenario import load_scenario; "
-            "from railcosim.simulate import run_scenario; "
+    code = ("import resource, tempfile; from railcosim.scenario.files import load_scenario; "
+            "from railcosim.vehicle.simulate import run_scenario; "
             f"run_scenario(load_scenario(r'{ROOT / 'scenarios' / 'straight-80kmh.toml'}'), tempfile.mkdtemp(), False); "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

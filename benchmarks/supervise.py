@@ -2,7 +2,7 @@
 python benchmarks/supervise.py [--repeat N]
 
 - per unit call: the master's C kernel with its call record (written before and after every call into a unit, for
-  the supervising process) against the kernel without it (master_kernel.c as it was before the record, from git),
+  the supervising process) against the kernel without it (cosim/kernel.c (master_kernel.c) as it was before the record, from git),
   on the flagship's stepping loop, side by side in this run;
 - per run: `railcosim simulate` of the flagship as a command, supervised (the work in a child process that the
   command watches) against RAILCOSIM_SUPERVISE=0 (in process).
@@ -27,8 +27,8 @@ SHORT = ["--set", "simulation.duration_s=10.0", "--set", "simulation.settle_s=5.
 
 
 def kernel(source: str, folder: Path):
-    """A Kernel compiled from the C *source* text (same flags as railcosim.master_kernel)."""
-    from railcosim.master_kernel import Kernel
+    """A Kernel compiled from the C *source* text (same flags as railcosim.cosim.kernel)."""
+    from railcosim.cosim.kernel import Kernel
 
     src, lib = folder / "kernel.c", folder / f"kernel-{abs(hash(source))}.so"
     src.write_text(source)
@@ -39,9 +39,9 @@ def kernel(source: str, folder: Path):
 
 def stepping_per_call(k, duration: float = 20.0) -> float:
     """Seconds of the flagship's stepping loop per unit call (11 units, one doStep each per macro step)."""
-    from railcosim.master_kernel import Kernel
-    from railcosim.scenario import load_scenario
-    from railcosim.simulate import run_scenario
+    from railcosim.cosim.kernel import Kernel
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     Kernel._loaded = k
     with tempfile.TemporaryDirectory() as out:
@@ -68,7 +68,7 @@ def main() -> int:
     args = p.parse_args()
     old_source = subprocess.run(["git", "-C", str(ROOT), "show", f"{BEFORE}:src/railcosim/master_kernel.c"],
                                 capture_output=True, text=True, check=True).stdout
-    new_source = (ROOT / "src" / "railcosim" / "master_kernel.c").read_text()
+    new_source = (ROOT / "src" / "railcosim" / "cosim" / "kernel.c").read_text()
     with tempfile.TemporaryDirectory() as tmp:
         kernels = {"without the call record": kernel(old_source, Path(tmp)),
                    "with the call record": kernel(new_source, Path(tmp))}

@@ -16,11 +16,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from railcosim.build import ensure_unit  # noqa: E402
-from railcosim.calibration import UNCALIBRATED  # noqa: E402
-from railcosim.paths import scenarios_dir  # noqa: E402
-from railcosim.rig import RigSettings, calculated_parameters, frequency_response, rig_job, run_rig_scenario  # noqa: E402
-from railcosim.scenario import load_scenario, unit_parameters  # noqa: E402
+from railcosim.fmi.build import ensure_unit  # noqa: E402
+from railcosim.airspring.calibration import UNCALIBRATED  # noqa: E402
+from railcosim.common.paths import scenarios_dir  # noqa: E402
+from railcosim.airspring.rig import RigSettings, calculated_parameters, frequency_response, rig_job, run_rig_scenario  # noqa: E402
+from railcosim.scenario.files import load_scenario, unit_parameters  # noqa: E402
 
 FIGURES = Path(__file__).parent / "figures"
 PAPER = {5: (15.7, 14.5), 80: (48.1, 4.0)}

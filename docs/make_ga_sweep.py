@@ -7,9 +7,9 @@ import itertools
 import json
 import sys
 
-from railcosim.evaluation import Evaluator, FitnessCache, context_key
-from railcosim.genome import decode, encode
-from railcosim.paths import build_dir, scenarios_dir
+from railcosim.optimize.evaluation import Evaluator, FitnessCache, context_key
+from railcosim.optimize.genome import decode, encode
+from railcosim.common.paths import build_dir, scenarios_dir
 
 SCENARIO = scenarios_dir() / "straight-80kmh.toml"
 GRID = {"d": (20, 40, 60, 80), "l": (40, 220, 450, 800), "v": (10, 40, 100, 200)}

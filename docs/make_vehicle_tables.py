@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import spearmanr
 
-from railcosim.master import SimulationError
-from railcosim.paths import scenarios_dir
-from railcosim.scenario import load_scenario
-from railcosim.simulate import run_scenario
-from railcosim.units import UnitError
+from railcosim.cosim.master import SimulationError
+from railcosim.common.paths import scenarios_dir
+from railcosim.scenario.files import load_scenario
+from railcosim.vehicle.simulate import run_scenario
+from railcosim.fmi.units import UnitError
 
 FLAGSHIP = scenarios_dir() / "straight-80kmh.toml"
 # (label, pipe diameter mm, pipe length m, reservoir volume L, the paper's Wz)
@@ -94,7 +94,7 @@ def macro_step(out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from railcosim.comfort import acceleration_psd
+    from railcosim.comfort.sperling import acceleration_psd
 
     steps = (0.125e-3, 0.25e-3, 0.5e-3, 1e-3, 2.5e-3)
     runs = {}

@@ -10,7 +10,7 @@ import pytest
 # units that commands build on demand go to a temporary folder, not into the repository's build/
 os.environ.setdefault("RAILCOSIM_BUILD", tempfile.mkdtemp(prefix="railcosim-test-build-"))
 
-from railcosim.build import build_unit
+from railcosim.fmi.build import build_unit
 
 
 @pytest.fixture(scope="session")

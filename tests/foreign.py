@@ -6,7 +6,7 @@ import subprocess
 import zipfile
 from pathlib import Path
 
-from railcosim.build import fmi_include_dir
+from railcosim.fmi.build import fmi_include_dir
 
 C_DIR = Path(__file__).parent / "c"
 

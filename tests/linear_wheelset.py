@@ -104,9 +104,9 @@ def coned_wheelset(lib, cone_slope: float, axle_load: float, start: dict[str, fl
     """The unit's wheelset (its start values *start*) on a coned tread, linearised from the unit's own contact table
     and rigid contact search (|y| <= 1.5 mm), with Kalker's coefficients of its Hertz contact at the static load
     (the unit's Hertz and Kalker functions, *lib*: tests/mechanics.py)."""
-    import railcosim.contact as C
+    import railcosim.vehicle.contact as C
     from mechanics import Hertz
-    from railcosim.contact_table import table_geometry, unit_table
+    from railcosim.vehicle.contact.unit_table import table_geometry, unit_table
 
     table = unit_table(0.43, cone_slope)
     i, j = np.argmin(np.abs(table["y"])), np.argmin(np.abs(table["phi"]))

@@ -7,8 +7,8 @@ import ctypes
 import subprocess
 from pathlib import Path
 
-from railcosim.build import _compiler, compile_flags
-from railcosim.paths import fmus_dir
+from railcosim.fmi.build import _compiler, compile_flags
+from railcosim.common.paths import fmus_dir
 
 
 class Hertz(ctypes.Structure):

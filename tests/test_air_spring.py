@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.calibration import UNCALIBRATED
-from railcosim.rig import RigSettings, frequency_response
-from railcosim.units import Unit, UnitError
+from railcosim.airspring.calibration import UNCALIBRATED
+from railcosim.airspring.rig import RigSettings, frequency_response
+from railcosim.fmi.units import Unit, UnitError
 
 P0, PA, AE, RHO, KT, KAUX, VB = 380600.0, 101325.0, 0.291, 4.523, 3.4727, 8.234e6, 0.064
 

@@ -15,12 +15,12 @@ import pytest
 
 from foreign import foreign_fmu
 from railcosim.cli import main
-from railcosim.measurement import MeasurementError, read_measurement
-from railcosim.paths import scenarios_dir
-from railcosim.results import MARKER, OutputError, ResultFolder, write_text
-from railcosim.scenario import ScenarioError, load_scenario
-from railcosim.simulate import settings_of
-from railcosim.units import Unit, UnitError
+from railcosim.measure.records import MeasurementError, read_measurement
+from railcosim.common.paths import scenarios_dir
+from railcosim.common.results import MARKER, OutputError, ResultFolder, write_text
+from railcosim.scenario.files import ScenarioError, load_scenario
+from railcosim.vehicle.settings import settings_of
+from railcosim.fmi.units import Unit, UnitError
 from test_hostile import repacked
 from test_swap import PARAMETERS, PORTS
 
@@ -66,7 +66,7 @@ def test_a_setting_out_of_range_names_its_range_and_where_it_came_from(override,
     ("units.Carbody.fmu=" + "a" * 5000, r"units.Carbody.fmu: 'aaaa.*\(5000 characters\)' cannot be a file name"),
 ])
 def test_a_track_setting_out_of_range_is_named(tmp_path, override, message):
-    from railcosim.simulate import run_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     with pytest.raises(ScenarioError, match=message):
         run_scenario(load_scenario(FLAGSHIP, [override]), tmp_path / "out", show_progress=False)
@@ -80,7 +80,7 @@ def test_an_extends_too_long_for_a_file_name_is_named(tmp_path):
 
 
 def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_starts(tmp_path):
-    from railcosim.simulate import run_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     scenario = load_scenario(FLAGSHIP, ["simulation.duration_s=3600", "simulation.macro_step_s=1e-5",
                                         "simulation.output_interval_s=1e-4"])
@@ -193,7 +193,7 @@ def test_a_record_that_is_no_text_or_has_a_sidecar_too_deep_is_named(tmp_path):
 
 
 def test_a_sensor_off_the_car_is_named(tmp_path):
-    from railcosim.measurement import sensor_map_of
+    from railcosim.measure.records import sensor_map_of
     from test_measurement import scenario
 
     channels = ('[measurement.channels]\nfloor_front_z = { body = "carbody", position = [1e300, 0.0, -0.8], '
@@ -235,7 +235,7 @@ def test_a_damaged_archive_or_a_zip_bomb_is_refused_before_unpacking(air_spring_
 
 
 def test_an_entry_name_that_is_not_utf8_gets_a_check_not_a_traceback(air_spring_fmu, tmp_path):
-    from railcosim.validate import validate_fmu
+    from railcosim.fmi.validate import validate_fmu
 
     fmu = tmp_path / "names.fmu"
     with zipfile.ZipFile(air_spring_fmu) as src, zipfile.ZipFile(fmu, "w") as out:
@@ -255,7 +255,7 @@ def test_an_entry_name_that_is_not_utf8_gets_a_check_not_a_traceback(air_spring_
 
 
 def test_validate_stops_at_the_first_hang_and_keeps_a_units_output_out_of_the_report(tmp_path, monkeypatch):
-    import railcosim.validate as V
+    import railcosim.fmi.validate as V
 
     sleepy = foreign_fmu(tmp_path, "SleepySpring", "linear_air_spring.c", PORTS, PARAMETERS,
                          defines=["-DMISBEHAVE_IN_INSTANTIATE=sleep(1000)"])

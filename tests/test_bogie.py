@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from railcosim.units import Unit, UnitError
+from railcosim.fmi.units import Unit, UnitError
 
 STATIC_AIR = 81269.025  # N, (p0 - pa) Ae of each air spring
 M, G = 2841.3, 9.81

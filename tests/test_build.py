@@ -11,8 +11,8 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from railcosim import build
-from railcosim.build import BuildError, build_unit, read_unit
+from railcosim.fmi import build
+from railcosim.fmi.build import BuildError, build_unit, read_unit
 
 
 def test_same_sources_give_a_byte_identical_fmu(tmp_path, air_spring_fmu):
@@ -68,7 +68,7 @@ def test_start_value_overrides_become_the_defaults(tmp_path):
 def test_default_unit_carries_the_default_scenario_and_as_printed_does_not(tmp_path, air_spring_fmu):
     from fmpy import read_model_description
 
-    from railcosim.build import default_start_values
+    from railcosim.fmi.build import default_start_values
 
     scenario = default_start_values("AirSpring")
     md = {v.name: v for v in read_model_description(str(air_spring_fmu)).modelVariables}

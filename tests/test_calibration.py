@@ -2,11 +2,11 @@
 
 import pytest
 
-from railcosim.calibration import calibrate
+from railcosim.airspring.calibration import calibrate
 from railcosim.cli import main
-from railcosim.paths import scenarios_dir
-from railcosim.scenario import load_scenario, unit_parameters
-from railcosim.rig import calculated_parameters
+from railcosim.common.paths import scenarios_dir
+from railcosim.scenario.files import load_scenario, unit_parameters
+from railcosim.airspring.rig import calculated_parameters
 
 
 def test_default_scenario_matches_its_calibration():

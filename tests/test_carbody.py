@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from railcosim.units import Unit
+from railcosim.fmi.units import Unit
 
 M, IYY, A, ZI, G = 33142.0, 687231.0, 9.5, -0.8, 9.81
 

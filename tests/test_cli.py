@@ -14,8 +14,8 @@ def test_help(command):
 
 
 def test_units_doc_is_current():
-    from railcosim.paths import project_root
-    from railcosim.unitdoc import units_markdown
+    from railcosim.common.paths import project_root
+    from railcosim.fmi.unitdoc import units_markdown
 
     assert (project_root() / "docs" / "units.md").read_text() == units_markdown(), \
         "docs/units.md is stale: run railcosim describe > docs/units.md"
@@ -38,7 +38,7 @@ def _rate_port(port: str) -> str | None:
 def test_the_units_doc_examples_move_each_position_with_its_velocity(unit):
     import numpy as np
 
-    from railcosim.unitdoc import EXAMPLES
+    from railcosim.fmi.unitdoc import EXAMPLES
 
     inputs = EXAMPLES[unit][0]
     t = np.linspace(0.0, 1.0, 100001)
@@ -57,14 +57,14 @@ def test_the_units_doc_examples_run_as_printed(unit, capsys):
 
     import numpy as np
 
-    from railcosim.build import ensure_unit
-    from railcosim.paths import project_root
+    from railcosim.fmi.build import ensure_unit
+    from railcosim.common.paths import project_root
 
     text = (project_root() / "docs" / "units.md").read_text()
     section = text.split(f"## {unit}\n", 1)[1].split("\n## ", 1)[0]
     (code,) = re.findall(r"```python\n(.*?)```", section, re.S)
-    fmu = ensure_unit(unit)  # the test build's folder stands for build/fmus
-    exec(code.replace(f"build/fmus/{unit}.fmu", str(fmu)), {})
+    fmu = ensure_unit(unit)  # the test build's unit stands for the one 'railcosim build --out .' writes
+    exec(code.replace(f'"{unit}.fmu"', repr(str(fmu))), {})
     low, high = map(float, capsys.readouterr().out.split()[-2:])
     assert np.isfinite([low, high]).all() and high > low  # the output follows the moved input
 
@@ -83,8 +83,8 @@ def test_python_dash_m_railcosim_is_the_command():
 def test_a_scheduler_without_dask_says_what_to_install(monkeypatch, tmp_path):
     import sys
 
-    from railcosim.evaluation import Evaluator
-    from railcosim.paths import scenarios_dir
+    from railcosim.optimize.evaluation import Evaluator
+    from railcosim.common.paths import scenarios_dir
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if it were not installed
     evaluator = Evaluator(scenarios_dir() / "straight-80kmh.toml", [], None, 1, "tcp://127.0.0.1:1")

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.comfort import (
+from railcosim.comfort.sperling import (
     BELOW_SCALE,
     acceleration_psd,
     comfort_scale,
@@ -264,8 +264,8 @@ def test_figures_drawn_in_two_processes_are_all_written_or_the_call_fails(tmp_pa
     a figure that fails in the child fails the call, naming it."""
     from functools import partial
 
-    from railcosim.comfort import plot_psd
-    from railcosim.plots import render
+    from railcosim.comfort.sperling import plot_psd
+    from railcosim.common.plots import render
 
     f = np.linspace(0.0, 50.0, 501)
     series = {"a": (f, 1.0 + np.exp(-f))}

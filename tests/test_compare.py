@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from railcosim.cli import main
-from railcosim.compare import band_errors, band_powers, channel_metrics
-from railcosim.paths import scenarios_dir
+from railcosim.measure.compare import band_errors, band_powers, channel_metrics
+from railcosim.common.paths import scenarios_dir
 
 MAP = scenarios_dir() / "measured-80kmh.toml"
 RECORD = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
@@ -93,7 +93,7 @@ def test_the_noise_floor_is_the_sensors_white_noise():
     above the car's dynamics, where the record holds more than the model."""
     import numpy as np
 
-    from railcosim.compare import noise_floor
+    from railcosim.measure.compare import noise_floor
 
     fs, sigma = 200.0, 0.05
     t = np.arange(int(40 * fs)) / fs

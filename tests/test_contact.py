@@ -1,5 +1,5 @@
 """Profiles, contact search, rigid contact, equivalent conicity, lookup table and the small neural net
-(railcosim.profiles, railcosim.contact). All tests are fast: the net is trained on a small sample."""
+(railcosim.vehicle.profiles, railcosim.vehicle.contact). All tests are fast: the net is trained on a small sample."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import re
 import numpy as np
 import pytest
 
-from railcosim import contact as C
-from railcosim.profiles import default_wheel_path, load_profile, profile_width_at_depth
+from railcosim.vehicle import contact as C
+from railcosim.vehicle.contact import net, search
+from railcosim.vehicle.profiles import default_wheel_path, load_profile, profile_width_at_depth
 
 MM = 1e-3
 
@@ -236,10 +237,10 @@ def test_search_is_the_global_minimum_normal_distance(geo):
     assert np.all(c.converged)
     ug = np.arange(geo.wheel.y_min, geo.wheel.y_max, 0.02 * MM)
     for i, x in enumerate(X):
-        P = C._Pose([x[0]], [x[1]], [x[2]], [x[3]])
-        gv, tg = C._vertical_gap(geo, P, ug[None, :], theta_iterations=4)
-        _, py, pz, *_ = C._wheel_terms(geo, P, ug, tg[0])
-        d, _ = C._rail_distance(geo.rail, py, pz, iterations=20)
+        P = search._Pose([x[0]], [x[1]], [x[2]], [x[3]])
+        gv, tg = search._vertical_gap(geo, P, ug[None, :], theta_iterations=4)
+        _, py, pz, *_ = search._wheel_terms(geo, P, ug, tg[0])
+        d, _ = search._rail_distance(geo.rail, py, pz, iterations=20)
         d_min = np.min(np.where(np.isfinite(gv[0]), d, np.inf))
         assert -c.penetration[i] <= d_min + 1e-9
 
@@ -284,7 +285,7 @@ def small_table(geo):
 def test_table_matches_search_at_nodes(geo, small_table):
     t = small_table
     idx = [(0, 0, 0), (10, 8, 1), (40, 16, 0), (45, 17, 2), (80, 32, 2), (71, 22, 1)]
-    for s, side in enumerate(C.SIDES):
+    for s, side in enumerate(("left", "right")):
         for i, j, k in idx:
             for sign in (1, -1):
                 psi = sign * t.psi[k]
@@ -378,7 +379,7 @@ def test_small_net_reaches_stated_accuracy(geo):
 
 
 def test_net_npz_round_trip(tmp_path):
-    w = C._unpack(C.net_init(1))
+    w = net._unpack(C.net_init(1))
     w.update(x_offset=np.zeros(4), x_scale=np.ones(4), y_offset=np.zeros(2), y_scale=np.ones(2))
     path = C.save_net_npz(w, tmp_path / "net.npz")
     w2 = C.load_net_npz(path)
@@ -386,11 +387,11 @@ def test_net_npz_round_trip(tmp_path):
     assert np.array_equal(C.net_forward(w, X), C.net_forward(w2, X))
 
 
-# --- the TrackContact unit's two-point table (railcosim.contact_table) -----------------------------------------
+# --- the TrackContact unit's two-point table (railcosim.vehicle.contact.unit_table) -----------------------------------------
 
-from railcosim import contact_table as T  # noqa: E402
-from railcosim.profiles import coned_wheel  # noqa: E402
-from railcosim.build import _compiler  # noqa: E402
+from railcosim.vehicle.contact import unit_table as T  # noqa: E402
+from railcosim.vehicle.profiles import coned_wheel  # noqa: E402
+from railcosim.fmi.build import _compiler  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from railcosim.cli import main
-from railcosim.paths import scenarios_dir
-from railcosim.scenario import load_scenario
-from railcosim.synthetic import synthesize
+from railcosim.common.paths import scenarios_dir
+from railcosim.scenario.files import load_scenario
+from railcosim.measure.synthetic import synthesize
 
 MAP = scenarios_dir() / "measured-80kmh.toml"
 # small mismatches of the truth against the model: a carbody 3 % heavier, a primary 4 % softer
@@ -115,7 +115,7 @@ def test_a_damper_mismatch_is_a_parameter_finding_not_an_effect(tmp_path, capsys
     mismatches). Against the whole catalogue no effect is claimed, and the recalibrated null names the dampers
     within 5 % of the truth (recalibrate.py; benchmarks/hidden_effects.py runs the controls with several noise
     seeds, and one with the mismatches alone)."""
-    from railcosim.effects import model_value
+    from railcosim.scenario.effects import model_value
 
     nominal = {f"secondaryDamper.{n}": float(model_value({}, "bogie", f"secondaryDamper.{n}", "Bogie"))
                for n in ("a1", "a2", "b2", "a3", "b3")}
@@ -148,8 +148,8 @@ def test_the_recalibration_finds_the_factors_of_a_linear_model():
     factors within the prior's pull, says how sure it is, names the factors that moved and the one at its bound."""
     import numpy as np
 
-    from railcosim.effects import model_value
-    from railcosim.recalibrate import UNCERTAIN, recalibrate
+    from railcosim.scenario.effects import model_value
+    from railcosim.measure.recalibrate import UNCERTAIN, recalibrate
 
     scenario = load_scenario(MAP)
     k, cells, blocks = len(UNCERTAIN), 120, 3
@@ -198,13 +198,13 @@ def _crash_on_bending(name, scenario, target, start, max_evaluations, linear=Non
     return _real_fit(name, scenario, target, start, max_evaluations, linear, fmus)
 
 
-from railcosim import diagnose as _diagnose_module  # noqa: E402
+from railcosim.measure import diagnose as _diagnose_module  # noqa: E402
 
 _real_fit = _diagnose_module.fit_candidate
 
 
 def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_path, monkeypatch, capsys):
-    from railcosim.diagnose import diagnose_scenario
+    from railcosim.measure.diagnose import diagnose_scenario
 
     record = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
     scenario = load_scenario(MAP)
@@ -226,7 +226,7 @@ def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_pat
 def test_a_fit_at_the_end_of_its_range_is_no_explanation():
     """A fitted value pinned at its range's end says the data ask for something the effect cannot be: such a
     candidate is not claimed and ranks after the others (diagnose._at_bound)."""
-    from railcosim.diagnose import _at_bound
+    from railcosim.measure.diagnose import _at_bound
 
     pinned = _at_bound("suspension_friction", {"force": 150.0, "stiffness": 2e7})
     assert len(pinned) == 1 and pinned[0].startswith("stiffness = 2e+07 at the end of")
@@ -240,8 +240,8 @@ def test_the_held_out_figure_is_an_error_ratio_like_the_in_sample_one():
     square root of the RSS ratio), so the verdict's two figures can be read side by side."""
     import numpy as np
 
-    from railcosim.diagnose import CLAIM, _cross_validation
-    from railcosim.recalibrate import Linear
+    from railcosim.measure.diagnose import CLAIM, _cross_validation
+    from railcosim.measure.recalibrate import Linear
 
     null = np.full((3, 1), 2.0)  # three blocks of one cell, RSS 4 each
     # two evaluated sets: the second is best on every block, with a quarter of the null's RSS
@@ -257,8 +257,8 @@ def test_the_refits_run_on_a_dask_cluster_as_they_do_here(tmp_path):
     import numpy as np
     from distributed import Client, LocalCluster
 
-    from railcosim.compare import load_measurements, record_speed, run_comparisons
-    from railcosim.diagnose import _cells_job, _Runs, _target, cells_of, diagnose_scenario, residual_cells
+    from railcosim.measure.compare import load_measurements, record_speed, run_comparisons
+    from railcosim.measure.diagnose import _cells_job, _Runs, _target, cells_of, diagnose_scenario, residual_cells
 
     record = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
     scenario = load_scenario(MAP)

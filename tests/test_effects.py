@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.build import build_unit
-from railcosim.effects import CATALOGUE, effects_markdown, present_values, with_effects
-from railcosim.paths import scenarios_dir
-from railcosim.scenario import ScenarioError, load_scenario
-from railcosim.units import Unit
+from railcosim.fmi.build import build_unit
+from railcosim.scenario.effects import CATALOGUE, effects_markdown, present_values, with_effects
+from railcosim.common.paths import scenarios_dir
+from railcosim.scenario.files import ScenarioError, load_scenario
+from railcosim.fmi.units import Unit
 
 ROOT = Path(__file__).resolve().parents[1]
 M, G, A = 33142.0, 9.81, 9.5

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.en12299 import iso2631_comfort, mean_comfort, nmv_scale, weight, weighting_response
+from railcosim.comfort.en12299 import iso2631_comfort, mean_comfort, nmv_scale, weight, weighting_response
 
 # ISO 8041-1:2017 Annex B, Table B.1: Wb at the exact one-third-octave frequencies 10^(n/10) Hz, n = -10 ... 26
 # (transcribed in jmrplens/phonometry, tests/reference_data/vibration.py, checked there against the table's dB column)

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from railcosim.build import fmi_include_dir
-from railcosim.units import Unit, UnitError
-from railcosim.validate import CHECK_NAMES, main, validate_fmu
+from railcosim.fmi.build import fmi_include_dir
+from railcosim.fmi.units import Unit, UnitError
+from railcosim.fmi.validate import CHECK_NAMES, main, validate_fmu
 
 
 def repacked(source: Path, dest: Path, extra: dict[str, bytes] | None = None,

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.paths import scenarios_dir
-from railcosim.results import MARKER
+from railcosim.common.paths import scenarios_dir
+from railcosim.common.results import MARKER
 
 SHORT = ["--set", "simulation.duration_s=7.0", "--set", "simulation.settle_s=2.0"]
 

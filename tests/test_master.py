@@ -10,7 +10,7 @@ import pytest
 from scipy.linalg import expm
 
 from foreign import foreign_fmu as build_foreign
-from railcosim.master import Component, Connection, Master, SimulationError, System
+from railcosim.cosim.master import Component, Connection, Master, SimulationError, System
 
 VARS = [("x", 0, "output", "m"), ("v", 1, "output", "m/s"), ("m", 2, "parameter", "kg"), ("k", 3, "parameter", "N/m"),
         ("c", 4, "parameter", "N.s/m"), ("x0", 5, "parameter", "m")]
@@ -116,7 +116,7 @@ def test_a_source_drives_a_unit_with_exact_slopes(units):
     # a mass on a spring, forced by a sine from a Source: against an accurate integration of the same ODE
     from scipy.integrate import solve_ivp
 
-    from railcosim.master import Source
+    from railcosim.cosim.master import Source
 
     mass, _ = units
     p = {"m": 2.0, "k": 800.0, "c": 4.0, "x0": 0.0}
@@ -132,7 +132,7 @@ def test_a_source_drives_a_unit_with_exact_slopes(units):
 
 @pytest.mark.parametrize("use_kernel", [False, True])
 def test_a_unit_that_diverges_stops_the_run_in_both_loops(air_spring_fmu, use_kernel):
-    from railcosim.master import Source
+    from railcosim.cosim.master import Source
 
     kick = lambda t: np.where(t > 0.0505, 1e300, 0.0)  # noqa: E731  an absurd displacement after 0.05 s
     s = System(components=[Component("spring", air_spring_fmu)], sources=[Source("rig", {"z": kick})],

@@ -8,11 +8,11 @@ import warnings
 import numpy as np
 import pytest
 
-from railcosim.measurement import (
+from railcosim.measure.records import (
     Channel, MeasurementError, MeasurementWarning, ResampledWarning, SensorMap, SpeedVariationWarning,
     UnmappedChannelWarning, WheelsetPositionWarning, read_measurement, sensor_map_of, write_measurement_csv,
 )
-from railcosim.scenario import ScenarioError, load_scenario
+from railcosim.scenario.files import ScenarioError, load_scenario
 
 CHANNELS = """\
 [measurement.channels]

@@ -1,4 +1,4 @@
-"""The car's modes and its linear stability (railcosim.modes): the mode table against the nonlinear car in the time
+"""The car's modes and its linear stability (railcosim.vehicle.modes): the mode table against the nonlinear car in the time
 domain, the finite-difference step study, the linear critical speed against a run above and below it, and the
 modes in the measurement loop."""
 
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from railcosim.cli import main
-from railcosim.paths import scenarios_dir
-from railcosim.scenario import load_scenario
+from railcosim.common.paths import scenarios_dir
+from railcosim.scenario.files import load_scenario
 
 FLAGSHIP = scenarios_dir() / "straight-80kmh.toml"
 
@@ -65,8 +65,8 @@ def test_the_bounce_mode_against_a_hand_estimate(modes_run, air_spring_fmu):
     (docs/verification.md: 1.095 Hz against the table's 1.151 Hz)."""
     import math
 
-    from railcosim.rig import RigSettings, frequency_response, rig_job
-    from railcosim.vehicle import _default
+    from railcosim.airspring.rig import RigSettings, frequency_response, rig_job
+    from railcosim.vehicle.car import _default
 
     _, summary = modes_run
     bounce = next(m for m in summary["modes"] if m["name"] == "carbody bounce")
@@ -79,7 +79,7 @@ def test_the_bounce_mode_against_a_hand_estimate(modes_run, air_spring_fmu):
 
 
 def test_the_linear_critical_speed_and_the_nonlinear_car_either_side_of_it():
-    from railcosim import modes
+    from railcosim.vehicle import modes
 
     scenario = load_scenario(FLAGSHIP)
     smap = modes.stability_map(scenario, [560.0, 600.0, 640.0, 680.0])
@@ -116,7 +116,7 @@ def test_stability_refuses_a_bad_speed_range(bad, capsys):
 def test_compare_names_the_bending_peak_as_no_mode_of_the_model(tmp_path):
     """The shipped record was made with a carbody bending mode at 11.3 Hz (docs/measurements.md), which the
     scenario's model lacks: the worst residual is put down to no mode of the model, at the bending frequency."""
-    from railcosim.paths import project_root
+    from railcosim.common.paths import project_root
 
     record = project_root() / "data" / "measurements" / "ride-test-80kmh.csv"
     assert main(["compare", str(scenarios_dir() / "measured-80kmh.toml"), str(record), "--out", str(tmp_path),
@@ -133,7 +133,7 @@ def test_compare_names_the_bending_peak_as_no_mode_of_the_model(tmp_path):
 
 
 def test_a_swapped_unit_is_refused_by_name(tmp_path, air_spring_fmu):
-    from railcosim.modes import linearise
+    from railcosim.vehicle.modes import linearise
 
     scenario = tmp_path / "swapped.toml"
     scenario.write_text(f'extends = "{FLAGSHIP}"\n[units.AirSpring]\nfmu = "{air_spring_fmu}"\n')

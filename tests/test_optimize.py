@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.genome import decode, encode
-from railcosim.optimize import GAConfig, fitness_of, next_generation, run_ga
+from railcosim.optimize.genome import decode, encode
+from railcosim.optimize.ga import GAConfig, fitness_of, next_generation, run_ga
 
 
 def test_decoding_matches_the_paper_table_11():
@@ -74,7 +74,7 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path):
         import os, sys
         sys.path.insert(0, {str(os.path.dirname(__file__))!r})
         from test_optimize import surrogate
-        from railcosim.optimize import GAConfig, run_ga
+        from railcosim.optimize.ga import GAConfig, run_ga
         kill_after = int(sys.argv[2])
         def progress(generation, record):
             if generation == kill_after:
@@ -93,7 +93,7 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path):
 
 
 def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):
-    from railcosim.optimize import CheckpointError
+    from railcosim.optimize.ga import CheckpointError
 
     run_ga(GAConfig(generations=2, seed=5), tmp_path, surrogate)
     with pytest.raises(CheckpointError, match="another run"):
@@ -104,7 +104,7 @@ SHORT = ["simulation.duration_s=7.0", "simulation.settle_s=2.0"]
 
 
 def _units_written_here() -> list[list[str]]:
-    from railcosim import evaluation
+    from railcosim.optimize import evaluation
 
     return [[str(p) for p in files.values()] for files in evaluation._WRITTEN.values()]
 
@@ -112,8 +112,8 @@ def _units_written_here() -> list[list[str]]:
 def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cached(tmp_path):
     from distributed import Client, LocalCluster
 
-    from railcosim.evaluation import Evaluator, FitnessCache, context_key
-    from railcosim.paths import scenarios_dir
+    from railcosim.optimize.evaluation import Evaluator, FitnessCache, context_key
+    from railcosim.common.paths import build_dir, scenarios_dir
 
     scenario = scenarios_dir() / "straight-80kmh.toml"
     genomes = [encode(40, 220, 40), encode(80, 40, 10)]
@@ -127,7 +127,7 @@ def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cache
         written = client.run(_units_written_here)
     # the fixed units reached the workers as bytes, written there once per worker, not read from our build
     assert any(written.values()) and all(len(sets) <= 1 for sets in written.values())
-    build = str(scenarios_dir().parent / "build")
+    build = str(build_dir())
     assert all(sorted(Path(p).name for p in paths) == ["Bogie.fmu", "Carbody.fmu", "TrackContact.fmu"]
                and not any(p.startswith(build) for p in paths) for sets in written.values() for paths in sets)
     assert all(first[g]["simulated"] and "error" not in first[g] for g in genomes)
@@ -137,8 +137,8 @@ def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cache
 
 
 def test_a_failing_evaluation_is_recorded_not_fatal(tmp_path):
-    from railcosim.evaluation import Evaluator
-    from railcosim.paths import scenarios_dir
+    from railcosim.optimize.evaluation import Evaluator
+    from railcosim.common.paths import scenarios_dir
 
     # an integrator step too long for the fastest mode of Table 10's set 6 (80 mm, 0.4 m, 10 L), not for the
     # normal set's: that one individual's air springs refuse to initialise, twice, and it is recorded
@@ -151,7 +151,7 @@ def test_a_failing_evaluation_is_recorded_not_fatal(tmp_path):
 
 
 def test_pareto_front_keeps_only_the_sets_nothing_beats(tmp_path):
-    from railcosim.optimize import pareto_front, run_pareto
+    from railcosim.optimize.ga import pareto_front, run_pareto
 
     results = {encode(40, 220, 40): {"wz": 3.1}, encode(40, 220, 80): {"wz": 2.9}, encode(40, 220, 100): {"wz": 3.0},
                encode(40, 220, 20): {"wz": 3.3}}
@@ -165,7 +165,7 @@ def test_pareto_front_keeps_only_the_sets_nothing_beats(tmp_path):
 
 def test_compare_sets_writes_the_papers_figures(tmp_path):
     from railcosim.cli import main
-    from railcosim.paths import scenarios_dir
+    from railcosim.common.paths import scenarios_dir
 
     out = tmp_path / "sets"
     assert main(["compare-sets", str(scenarios_dir() / "straight-80kmh.toml"), "--out", str(out), "--quiet",
@@ -186,9 +186,9 @@ def test_a_crashing_evaluation_is_recorded_not_fatal(tmp_path):
     from lxml import etree
 
     from foreign import C_DIR
-    from railcosim.build import ensure_unit, fmi_include_dir
-    from railcosim.evaluation import Evaluator
-    from railcosim.paths import scenarios_dir
+    from railcosim.fmi.build import ensure_unit, fmi_include_dir
+    from railcosim.optimize.evaluation import Evaluator
+    from railcosim.common.paths import scenarios_dir
 
     lib = tmp_path / "Carbody.so"
     subprocess.run(["cc", "-shared", "-fPIC", f"-I{fmi_include_dir()}", str(C_DIR / "crashing_unit.c"), "-o",
@@ -208,9 +208,9 @@ def test_a_crashing_evaluation_is_recorded_not_fatal(tmp_path):
 
 
 def test_the_cache_key_follows_a_swapped_units_content(tmp_path):
-    from railcosim.build import ensure_unit
-    from railcosim.evaluation import context_key
-    from railcosim.paths import scenarios_dir
+    from railcosim.fmi.build import ensure_unit
+    from railcosim.optimize.evaluation import context_key
+    from railcosim.common.paths import scenarios_dir
 
     fmu = tmp_path / "MyCarbody.fmu"
     fmu.write_bytes(ensure_unit("Carbody").read_bytes())
@@ -228,7 +228,7 @@ def test_the_cache_key_follows_a_swapped_units_content(tmp_path):
 def test_the_ga_plot_counts_generations_in_whole_numbers(generations):
     import matplotlib.pyplot as plt
 
-    from railcosim.plots import ga_figure
+    from railcosim.common.plots import ga_figure
 
     summary = {"simulations_run": 10, "fitness_requests": 12,
                "generations": [{"generation": g, "mean_fitness": 0.5 + 0.01 * g, "best_fitness": 0.6 + 0.01 * g,

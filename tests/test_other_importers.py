@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.build import ensure_unit
+from railcosim.fmi.build import ensure_unit
 
 RUNNER = Path(__file__).parent / "importers" / "javafmi"
 STOP, STEP = 1.0, 1e-3

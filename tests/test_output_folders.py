@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from railcosim.cli import main
-from railcosim.paths import scenarios_dir
-from railcosim.results import MARKER, OutputError, ResultFolder, claim, recover, release, write_text
+from railcosim.common.paths import scenarios_dir
+from railcosim.common.results import MARKER, OutputError, ResultFolder, claim, recover, release, write_text
 
 RIG = ["rig", str(scenarios_dir() / "airspring-normal.toml"), "--quiet", "--set", "rig.frequencies_hz=[1.0]"]
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from railcosim.cli import main
-from railcosim.master import Component, Connection, Master, System
+from railcosim.cosim.master import Component, Connection, Master, System
 
 REF = Path(__file__).with_name("data") / "reference-fmus"
 
@@ -49,7 +49,7 @@ def test_a_unit_that_asks_to_stop_ends_the_run_cleanly_with_its_result():
 
 
 def test_terminate_comes_before_free(monkeypatch):
-    from railcosim import units
+    from railcosim.fmi import units
 
     calls = []
     terminate, free = units.Unit.terminate, units.Unit.free
@@ -75,8 +75,8 @@ def test_a_unit_in_error_is_freed_without_terminate(monkeypatch, tmp_path):
     from foreign import foreign_fmu
     from test_swap import PARAMETERS, PORTS
 
-    from railcosim import units
-    from railcosim.master import SimulationError
+    from railcosim.fmi import units
+    from railcosim.cosim.master import SimulationError
 
     failing = foreign_fmu(tmp_path, "FailingSpring", "linear_air_spring.c", PORTS, PARAMETERS,
                           defines=["-DMISBEHAVE_IN_STEP=return fmi2Error"])
@@ -248,7 +248,7 @@ def test_ssp_stair_stops_at_nine_seconds_and_keeps_its_result(tmp_path, capsys):
 
 
 def test_ssp_step_flag_is_for_packages(capsys):
-    from railcosim.paths import scenarios_dir
+    from railcosim.common.paths import scenarios_dir
 
     assert main(["simulate", str(scenarios_dir() / "straight-80kmh.toml"), "--step", "0.001", "--out",
                  "/nonexistent/never"]) == 2
@@ -272,7 +272,7 @@ def test_validate_still_fails_our_own_unit_without_units(tmp_path, air_spring_fm
             if info.filename == "modelDescription.xml":
                 data = data.replace(b' unit="N"', b"")
             dst.writestr(info, data)
-    from railcosim.validate import validate_fmu
+    from railcosim.fmi.validate import validate_fmu
 
     checks = {c.name: c for c in validate_fmu(stripped, instances_test=False, static=True)}
     assert not checks["units on reals"].passed

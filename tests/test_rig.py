@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from railcosim.cli import main
-from railcosim.paths import scenarios_dir
-from railcosim.rig import frequency_response, rig_job
-from railcosim.scenario import load_scenario
+from railcosim.common.paths import scenarios_dir
+from railcosim.airspring.rig import frequency_response, rig_job
+from railcosim.scenario.files import load_scenario
 
 
 def sweep(fmu, name):
@@ -132,7 +132,7 @@ def test_a_failed_rerun_leaves_the_previous_complete_result(tmp_path, air_spring
     ("rig.frequencies_hz", "[]", "at least one frequency"),
 ])
 def test_rig_settings_out_of_range_are_refused(key, value, message):
-    from railcosim.scenario import ScenarioError
+    from railcosim.scenario.files import ScenarioError
 
     with pytest.raises(ScenarioError, match=message):
         rig_job(load_scenario(scenarios_dir() / "airspring-normal.toml", [f"{key}={value}"]))

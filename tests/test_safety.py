@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from railcosim import safety
+from railcosim.vehicle import safety
 
 DT = 0.005  # s, the simulate command's output interval in the flagship
 
@@ -31,7 +31,7 @@ def _bump_wheel(front_w: float, back_w: float, height: float = 0.03):
     """A wheel 'profile' whose flange is a bump of two half-Gaussians: the back face (y_p below the tip) of width
     back_w, the running face (towards the tread) of width front_w; the steepest slope of the running face is
     height sqrt(2)/front_w exp(-1/2)."""
-    from railcosim.profiles import WHEEL, Profile
+    from railcosim.vehicle.profiles import WHEEL, Profile
 
     y = np.arange(-0.07, 0.06, 1e-4)
     tip = -0.05
@@ -188,14 +188,14 @@ SHORT = ["--quiet", "--set", "simulation.duration_s=1.0", "--set", "simulation.s
 
 def _simulate(out, *overrides):
     from railcosim.cli import main
-    from railcosim.paths import scenarios_dir
+    from railcosim.common.paths import scenarios_dir
 
     sets = [a for o in overrides for a in ("--set", o)]
     return main(["simulate", str(scenarios_dir() / "straight-80kmh.toml"), "--out", str(out), *SHORT, *sets])
 
 
 def test_simulate_writes_the_safety_figures(tmp_path, capsys):
-    from railcosim.vehicle import _default
+    from railcosim.vehicle.car import _default
 
     out = tmp_path / "run"
     assert _simulate(out) == 0

@@ -1,7 +1,7 @@
 """Every unit under AddressSanitizer, LeakSanitizer and UndefinedBehaviorSanitizer, and a warning-free build.
 
 ``tests/c/drive_unit.c`` is compiled into one executable together with a unit's flat ``sources/`` folder (as
-``railcosim.build.write_sources`` writes it), so the sanitizers instrument the runtime, the unit's physics and the
+``railcosim.fmi.build.write_sources`` writes it), so the sanitizers instrument the runtime, the unit's physics and the
 driver alike, with no shared library and no LD_PRELOAD. The driver runs the whole FMI 2.0 Co-Simulation life cycle,
 FMU state, misuse and invalid parameters; see the comment at its top.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from railcosim import build
+from railcosim.fmi import build
 
 DRIVER = Path(__file__).parent / "c" / "drive_unit.c"
 UNITS = build.unit_names()
@@ -74,7 +74,7 @@ def _driver_command(cc: str, flags: list[str], src: Path, exe: Path, driver: Pat
 
 
 def test_there_are_units() -> None:
-    assert UNITS, "railcosim.build.unit_names() found no unit: the tests below would all be skipped"
+    assert UNITS, "railcosim.fmi.build.unit_names() found no unit: the tests below would all be skipped"
 
 
 def sanitized_driver(unit: str, tmp_path: Path, driver: Path = DRIVER) -> tuple[Path, dict[str, str]]:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 from railcosim.cli import main
-from railcosim.paths import scenarios_dir
-from railcosim.rig import rig_job
-from railcosim.scenario import ScenarioError, load_scenario, unit_parameters
+from railcosim.common.paths import scenarios_dir
+from railcosim.airspring.rig import rig_job
+from railcosim.scenario.files import ScenarioError, load_scenario, unit_parameters
 
 
 def write(tmp_path, text, name="s.toml"):
@@ -150,7 +150,7 @@ def test_a_value_with_a_unit_is_converted_and_a_wrong_dimension_refused(tmp_path
 
 
 def test_a_missing_track_file_is_named(tmp_path):
-    from railcosim.simulate import run_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     p = write(tmp_path, f'extends = "{scenarios_dir() / "straight-80kmh.toml"}"\n\n[track]\nfile = "nowhere.csv"\n')
     with pytest.raises(ScenarioError, match=r"s.toml:4: track.file: file not found: .*nowhere.csv"):
@@ -158,7 +158,7 @@ def test_a_missing_track_file_is_named(tmp_path):
 
 
 def test_comfort_sensors_are_checked_by_name():
-    from railcosim.simulate import settings_of
+    from railcosim.vehicle.settings import settings_of
 
     flagship = scenarios_dir() / "straight-80kmh.toml"
     assert settings_of(load_scenario(flagship)).comfort_sensors == ("carbody_mid",)

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from railcosim.paths import scenarios_dir
-from railcosim.scenario import load_scenario
-from railcosim.simulate import run_scenario
-from railcosim.ssp import SspError, export_ssp, read_ssp, run_ssp, validate_ssd
+from railcosim.common.paths import scenarios_dir
+from railcosim.scenario.files import load_scenario
+from railcosim.vehicle.simulate import run_scenario
+from railcosim.vehicle.ssp import SspError, export_ssp, read_ssp, run_ssp, validate_ssd
 
 SHORT = ["simulation.duration_s=7.0", "simulation.settle_s=2.0"]
 
@@ -44,7 +44,7 @@ def test_the_flagship_round_trips_through_ssp_to_the_same_result(tmp_path):
 def test_a_package_written_by_another_tool_runs(tmp_path):
     from test_master import MASS, COUPLER, P1, P2, foreign_fmu, system
 
-    from railcosim.master import Master
+    from railcosim.cosim.master import Master
 
     mass, coupler = foreign_fmu(tmp_path, "Mass", MASS, []), foreign_fmu(tmp_path, "Coupler", COUPLER, ["-DCOUPLER"])
 

@@ -1,4 +1,4 @@
-"""A unit cannot take the run down silently (railcosim.supervise): a user's air spring that ends the process, aborts,
+"""A unit cannot take the run down silently (railcosim.common.supervise): a user's air spring that ends the process, aborts,
 crashes, hangs in fmi2DoStep or sleeps in fmi2Instantiate ends `railcosim simulate` with exit code 1 and a message
 naming the unit, the call and the time; the unpacked units and the partial result are removed; SIGTERM too."""
 
@@ -81,7 +81,7 @@ def test_sigterm_ends_the_run_and_removes_what_it_unpacked(tmp_path):
     private.mkdir()
     env = {**os.environ, "TMPDIR": str(private)}
     env.pop("RAILCOSIM_SUPERVISE", None)
-    from railcosim.paths import scenarios_dir
+    from railcosim.common.paths import scenarios_dir
 
     proc = subprocess.Popen([sys.executable, "-m", "railcosim.cli", "simulate",
                              str(scenarios_dir() / "straight-80kmh.toml"), "--out", str(tmp_path / "out"), "--quiet"],

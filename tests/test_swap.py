@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 
 from foreign import foreign_fmu
-from railcosim.interface import InterfaceError
-from railcosim.paths import scenarios_dir
-from railcosim.scenario import ScenarioError, load_scenario
-from railcosim.simulate import run_scenario
+from railcosim.fmi.interface import InterfaceError
+from railcosim.common.paths import scenarios_dir
+from railcosim.scenario.files import ScenarioError, load_scenario
+from railcosim.vehicle.simulate import run_scenario
 
 HERE = Path(__file__).parent
 # name, value reference, causality, unit

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from railcosim import track as T
-from railcosim.track import TrackFileError
+from railcosim.vehicle import track as T
+from railcosim.vehicle.track import TrackFileError
 
 
 # --- spectra ----------------------------------------------------------------------------------------------------

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pytest
 
-from railcosim.build import ensure_unit
+from railcosim.fmi.build import ensure_unit
 
 # drive every Real input with its own slow sine, so that the states move; then save, continue, compare
 SCRIPT = r"""
 import json, math, sys
-from railcosim.units import Unit
+from railcosim.fmi.units import Unit
 
 fmu, mode, blob_path, n_before, n_after = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4]), int(sys.argv[5])
 unit = Unit.open(fmu, "traveller")

@@ -1,4 +1,4 @@
-"""Tests of railcosim.validate: the AirSpring unit passes every check; deliberately broken copies of it fail the
+"""Tests of railcosim.fmi.validate: the AirSpring unit passes every check; deliberately broken copies of it fail the
 check they break, with a message that names the culprit, and never take the test process down."""
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 from lxml import etree
 
-from railcosim.build import build_unit, unit_names
-from railcosim.validate import CHECK_NAMES, FMI2_CS_FUNCTIONS, Check, format_report, main, validate_fmu
-from railcosim.validate import _check_units
+from railcosim.fmi.build import build_unit, unit_names
+from railcosim.fmi.validate import CHECK_NAMES, FMI2_CS_FUNCTIONS, Check, format_report, main, validate_fmu
+from railcosim.fmi.validate import _check_units
 
 BINARY = "binaries/linux64/AirSpring.so"
 
@@ -203,7 +203,7 @@ def test_missing_file(tmp_path, capsys):
 
 
 def test_hanging_binary_times_out(fmu, tmp_path, cc, monkeypatch):
-    import railcosim.validate as validate
+    import railcosim.fmi.validate as validate
 
     monkeypatch.setattr(validate, "TASK_TIMEOUT", 0.5)
     hang = "#include <unistd.h>\nint fmi2DoStep(void) { sleep(30); return 0; }"
@@ -216,7 +216,7 @@ def test_hanging_binary_times_out(fmu, tmp_path, cc, monkeypatch):
 
 
 def test_exports_without_nm(fmu, tmp_path, cc, monkeypatch):
-    import railcosim.validate as validate
+    import railcosim.fmi.validate as validate
 
     monkeypatch.setattr(validate, "_exported_by_nm", lambda library: None)  # as on a machine without binutils
     assert by_name(validate_fmu(fmu, instances_test=False))["binary exports"].detail.endswith("(ctypes)")

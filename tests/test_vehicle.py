@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from railcosim.cli import main
-from railcosim.paths import scenarios_dir
+from railcosim.common.paths import scenarios_dir
 
 G = 9.81
 CAR = 33142 + 2 * 2841.3 + 4 * 1747  # kg, Table 1
@@ -137,8 +137,8 @@ def test_en12299_mean_comfort_in_the_summary_and_the_report(flagship):
 def test_cosimulation_against_the_monolithic_reference(tmp_path):
     # the same units' physics under one RK4 with the outputs exchanged at every stage: no coupling error; the
     # co-simulation at its default 1 ms macro step must give the same ride comfort
-    from railcosim.scenario import load_scenario
-    from railcosim.simulate import run_scenario
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.simulate import run_scenario
 
     overrides = ["simulation.duration_s=12.0", "simulation.settle_s=2.0"]
     co = run_scenario(load_scenario(scenarios_dir() / "straight-80kmh.toml", overrides), tmp_path / "co", False)

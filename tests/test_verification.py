@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-import railcosim.contact as C
-from railcosim.build import read_unit
-from railcosim.contact_table import unit_table
-from railcosim.paths import model_description_dir
-from railcosim.wheelset import growth_rate, run_wheelset, zero_crossings
+import railcosim.vehicle.contact as C
+from railcosim.fmi.build import read_unit
+from railcosim.vehicle.contact.unit_table import unit_table
+from railcosim.common.paths import model_description_dir
+from railcosim.vehicle.wheelset import growth_rate, run_wheelset, zero_crossings
 
 
 LINEAR = {"friction.kA": 1.0, "friction.kS": 1.0}  # Polach's small-creep slope is then Kalker's
@@ -26,7 +26,7 @@ MASS = _START["mass"]  # the unit's default (Table 1)
 def cone_conicity() -> float:
     """The coned wheelset's conicity Delta_r / (2 y) from the contact search's rigid contact at 0.5-1.5 mm: the
     cone's slope and the roll's share on the UIC60 crown (docs/contact.md: 1.05 lambda)."""
-    from railcosim.contact_table import table_geometry
+    from railcosim.vehicle.contact.unit_table import table_geometry
 
     ys = np.linspace(0.5e-3, 1.5e-3, 5)
     rc = C.rigid_contact(ys, geometry=table_geometry(0.43, CONE))
@@ -201,7 +201,7 @@ def test_a_wheelset_pressed_against_the_rail_meets_the_flange_wall():
 def test_a_wheelset_that_climbs_its_flange_stops_the_run_by_name():
     """Past Nadal's limit the flange climbs; where the wheel leaves the contact table the unit stops with an error
     that names the wheelset, the time and the displacement, and never goes on with a clamped table."""
-    from railcosim.units import UnitError
+    from railcosim.fmi.units import UnitError
 
     with pytest.raises(UnitError, match=r"t = 0\.\d+ s: wheelset: lateral displacement from the rails 1\d\.\d\d mm "
                                         r"\(left\) and 16\.\d\d mm \(right\).*the left wheel climbs its flange"):

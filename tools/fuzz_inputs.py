@@ -1546,12 +1546,14 @@ def _env_base(root: Path) -> dict[str, str]:
 
 def prepare(root: Path, log: Callable[[str], None] = print) -> Inputs:
     """The warm build folder (units built, the master kernel compiled, the flagship's contact table) and the
-    unmutated inputs. Reuses the repository's build/ when its units are current (copied, never changed)."""
+    unmutated inputs. Reuses the clone's build folder when its units are current (copied, never changed)."""
     root.mkdir(parents=True, exist_ok=True)
     warm = root / "warm-build"
     (root / "mpl").mkdir(exist_ok=True)
     if not (warm / "fmus").is_dir():
-        repo_build = REPO / "build"
+        from railcosim.common.paths import build_dir
+
+        repo_build = build_dir()
         for sub in ("fmus", "cache/objects"):
             src = repo_build / sub
             if src.is_dir():
@@ -1565,7 +1567,7 @@ def prepare(root: Path, log: Callable[[str], None] = print) -> Inputs:
     env = _env_base(root)
     env["RAILCOSIM_BUILD"] = str(warm)
     started = time.monotonic()
-    code = ("import sys\nfrom railcosim.build import ensure_unit\n"
+    code = ("import sys\nfrom railcosim.fmi.build import ensure_unit\n"
             f"for u in {list(UNITS)!r}: print(ensure_unit(u))\n")
     subprocess.run([sys.executable, "-c", code], env=env, cwd=root, check=True, capture_output=True, text=True)
     flagship = short_flagship((SCENARIOS / FLAGSHIP).read_text())
@@ -1595,12 +1597,12 @@ def prepare(root: Path, log: Callable[[str], None] = print) -> Inputs:
 
 PREIMPORT = ("numpy", "scipy.signal", "scipy.interpolate", "scipy.linalg", "scipy.optimize", "matplotlib",
              "matplotlib.pyplot", "lxml.etree", "fmpy", "fmpy.fmi2", "fmpy.validation", "tqdm",
-             "railcosim.cli", "railcosim.build", "railcosim.scenario", "railcosim.simulate", "railcosim.master",
-             "railcosim.vehicle", "railcosim.units", "railcosim.results", "railcosim.measurement",
-             "railcosim.compare", "railcosim.compare_report", "railcosim.rig", "railcosim.validate",
-             "railcosim.plots", "railcosim.comfort", "railcosim.track", "railcosim.effects", "railcosim.quantities",
-             "railcosim.interface", "railcosim.safety", "railcosim.contact_table", "railcosim.master_kernel",
-             "railcosim.supervise", "railcosim.ssp", "railcosim.diagnose", "railcosim.synthetic")
+             "railcosim.cli", "railcosim.fmi.build", "railcosim.scenario.files", "railcosim.vehicle.simulate", "railcosim.cosim.master",
+             "railcosim.vehicle.car", "railcosim.fmi.units", "railcosim.common.results", "railcosim.measure.records",
+             "railcosim.measure.compare", "railcosim.measure.report", "railcosim.airspring.rig", "railcosim.fmi.validate",
+             "railcosim.common.plots", "railcosim.comfort.sperling", "railcosim.vehicle.track", "railcosim.scenario.effects", "railcosim.common.quantities",
+             "railcosim.fmi.interface", "railcosim.vehicle.safety", "railcosim.vehicle.contact.unit_table", "railcosim.cosim.kernel",
+             "railcosim.common.supervise", "railcosim.vehicle.ssp", "railcosim.measure.diagnose", "railcosim.measure.synthetic")
 
 
 def _serve() -> None:
@@ -1656,7 +1658,7 @@ def _warm_digests() -> None:
     if os.environ.get("RAILCOSIM_FUZZ_COLD") == "1" or not os.environ.get("RAILCOSIM_FUZZ_WARM"):
         return
     try:
-        from railcosim import build
+        from railcosim.fmi import build
 
         os.environ["RAILCOSIM_BUILD"] = os.environ["RAILCOSIM_FUZZ_WARM"]
         for name in UNITS:

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from railcosim.scenario import load_scenario
-from railcosim.synthetic import synthesize
+from railcosim.common.paths import build_dir
+from railcosim.scenario.files import load_scenario
+from railcosim.measure.synthetic import synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
 TRUTH = f'''title = "truth model of the example ride test"
@@ -30,7 +31,7 @@ mass = 33970.0               # 2.5 % heavier than the model's
 
 
 def main() -> None:
-    truth = ROOT / "build" / "example-truth.toml"
+    truth = build_dir() / "example-truth.toml"
     truth.parent.mkdir(parents=True, exist_ok=True)
     truth.write_text(TRUTH)
     out = synthesize(load_scenario(truth), ROOT / "data" / "measurements" / "ride-test-80kmh.csv", duration_s=20.0,

@@ -7,13 +7,13 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .supervise import DEFAULT_CALL_TIMEOUT_S
+from railcosim.common.supervise import DEFAULT_CALL_TIMEOUT_S
 
 __all__ = ["main"]
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from .build import build_unit, unit_names
+    from railcosim.fmi.build import build_unit, unit_names
 
     names = args.units or unit_names()
     for name in names:
@@ -88,9 +88,9 @@ def _air_suspension_overrides(args: argparse.Namespace) -> list[str]:
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:
-    from .paths import scenarios_dir
-    from .rig import run_rig_scenario
-    from .scenario import load_scenario
+    from railcosim.common.paths import scenarios_dir
+    from railcosim.airspring.rig import run_rig_scenario
+    from railcosim.scenario.files import load_scenario
 
     overrides = list(args.set or []) + _air_suspension_overrides(args)
     if args.amplitude is not None:
@@ -114,11 +114,11 @@ def _cmd_rig(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .simulate import run_scenario
-    from .scenario import load_scenario
+    from railcosim.vehicle.simulate import run_scenario
+    from railcosim.scenario.files import load_scenario
 
     if args.scenario.suffix.lower() == ".ssp":
-        from .ssp import run_ssp
+        from railcosim.vehicle.ssp import run_ssp
 
         if args.set or args.monolithic or _air_suspension_overrides(args):
             raise ValueError(f"{args.scenario}: an SSP package runs as it is; --set, --monolithic and the air "
@@ -153,10 +153,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_modes(args: argparse.Namespace) -> int:
-    from .modes import linearise, mode_table_markdown, modes_summary, plot_mode_shape
-    from .results import ResultFolder, write_json, write_text
-    from .scenario import load_scenario
-    from .vehicle import body_positions
+    from railcosim.vehicle.modes import linearise, mode_table_markdown, modes_summary, plot_mode_shape
+    from railcosim.common.results import ResultFolder, write_json, write_text
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.car import body_positions
 
     scenario = load_scenario(args.scenario, list(args.set or []))
     found = linearise(scenario, args.speed_kmh, eps=args.eps, max_hz=args.max_hz, impulse=not args.no_check)
@@ -202,9 +202,9 @@ def _speeds(text: str) -> list[float]:
 def _cmd_linear_stability(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from .modes import plot_root_locus, stability_map
-    from .results import ResultFolder, write_json
-    from .scenario import load_scenario
+    from railcosim.vehicle.modes import plot_root_locus, stability_map
+    from railcosim.common.results import ResultFolder, write_json
+    from railcosim.scenario.files import load_scenario
 
     scenario = load_scenario(args.scenario, list(args.set or []))
     with tqdm(total=len(args.speeds), desc="linearising", unit="speed", disable=args.quiet, leave=False) as bar:
@@ -228,9 +228,9 @@ def _cmd_linear_stability(args: argparse.Namespace) -> int:
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
-    from .results import ResultFolder, write_json
-    from .scenario import load_scenario
-    from .stability import RampSettings, plot_ramp, ramp_run, summary_of
+    from railcosim.common.results import ResultFolder, write_json
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.stability import RampSettings, plot_ramp, ramp_run, summary_of
 
     if args.speeds:
         return _cmd_linear_stability(args)
@@ -257,8 +257,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_ssp(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario
-    from .ssp import export_ssp
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.ssp import export_ssp
 
     scenario = load_scenario(args.scenario, list(args.set or []) + _air_suspension_overrides(args))
     out = export_ssp(scenario, args.out)
@@ -269,13 +269,13 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from .build import build_unit
-    from .evaluation import Evaluator, FitnessCache, context_key
-    from .genome import decode
-    from .optimize import GAConfig, check_resume, run_ga
-    from .paths import build_dir
-    from .plots import plot_ga
-    from .scenario import load_scenario
+    from railcosim.fmi.build import build_unit
+    from railcosim.optimize.evaluation import Evaluator, FitnessCache, context_key
+    from railcosim.optimize.genome import decode
+    from railcosim.optimize.ga import GAConfig, check_resume, run_ga
+    from railcosim.common.paths import build_dir
+    from railcosim.common.plots import plot_ga
+    from railcosim.scenario.files import load_scenario
 
     overrides = list(args.set or [])
     load_scenario(args.scenario, overrides)  # a bad scenario fails here, before any worker starts
@@ -296,7 +296,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             bar.refresh()
 
         if args.pareto_volumes:
-            from .optimize import run_pareto
+            from railcosim.optimize.ga import run_pareto
 
             volumes = [float(v) for v in args.pareto_volumes.split(",")]
             bar.total = config.generations * len(volumes)
@@ -320,7 +320,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare_sets(args: argparse.Namespace) -> int:
-    from .compare_sets import PAPER_SETS, compare_sets, sets_from_ga
+    from railcosim.optimize.compare_sets import PAPER_SETS, compare_sets, sets_from_ga
 
     sets = list(PAPER_SETS)
     if args.ga_summary:
@@ -335,9 +335,9 @@ def _cmd_compare_sets(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from .build import ensure_unit
-    from .calibration import calibrate
-    from .scenario import load_scenario, unit_parameters
+    from railcosim.fmi.build import ensure_unit
+    from railcosim.airspring.calibration import calibrate
+    from railcosim.scenario.files import load_scenario, unit_parameters
 
     scenario = load_scenario(args.scenario, args.set)
     if not scenario.get("calibration.reference"):
@@ -363,8 +363,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import compare_scenario
-    from .scenario import load_scenario
+    from railcosim.measure.compare import compare_scenario
+    from railcosim.scenario.files import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
     summary = compare_scenario(scenario, args.measurements, args.out, show_progress=not args.quiet)
@@ -389,8 +389,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
-    from .diagnose import diagnose_scenario
-    from .scenario import load_scenario
+    from railcosim.measure.diagnose import diagnose_scenario
+    from railcosim.scenario.files import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
     candidates = args.effects.split(",") if args.effects else None
@@ -417,8 +417,8 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
 
 
 def _cmd_synthesize(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario
-    from .synthetic import synthesize
+    from railcosim.scenario.files import load_scenario
+    from railcosim.measure.synthetic import synthesize
 
     path = synthesize(load_scenario(args.scenario, args.set), args.out, duration_s=args.duration,
                       noise=args.noise, start_s=args.start, seed=args.seed, show_progress=not args.quiet)
@@ -427,7 +427,7 @@ def _cmd_synthesize(args: argparse.Namespace) -> int:
 
 
 def _cmd_describe(args: argparse.Namespace) -> int:
-    from .unitdoc import unit_markdown, units_markdown
+    from railcosim.fmi.unitdoc import unit_markdown, units_markdown
 
     print(units_markdown() if not args.units else "\n".join(unit_markdown(u) for u in args.units), end="")
     return 0
@@ -441,13 +441,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--call-timeout", type=POSITIVE, default=DEFAULT_CALL_TIMEOUT_S, metavar="S",
                         help="stop the run when one call into a unit has not returned after S seconds (default "
                              f"{DEFAULT_CALL_TIMEOUT_S:g})")
+    parser.add_argument("--build-dir", type=Path, default=None, metavar="DIR",
+                        help="where built units and caches go (default: the user's cache folder, "
+                             "~/.cache/railcosim on Linux; RAILCOSIM_BUILD sets it too)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     p = sub.add_parser("build", help="build the units (FMI 2.0 CS FMUs) from modelDescription/ and fmus/",
                        description="Build each unit's .fmu (binary + sources) from its XML and C sources.")
     p.add_argument("units", nargs="*", help="unit names (default: all)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: build/fmus)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: fmus/ in the build folder, "
+                                                          "see --build-dir)")
     p.add_argument("--as-printed", action="store_true",
                    help="defaults from the XML alone (the paper's values as printed), not from the unit's default "
                         "scenario (for AirSpring: the calibrated normal set of scenarios/airspring-normal.toml)")
@@ -629,7 +633,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("units", nargs="*", help="unit names (default: all)")
     p.set_defaults(func=_cmd_describe)
 
-    # listed for the help text; main() hands "validate ..." to railcosim.validate.main
+    # listed for the help text; main() hands "validate ..." to railcosim.fmi.validate.main
     sub.add_parser("validate", help="validate an FMI 2.0 CS unit, ours or foreign (railcosim validate --help)")
     return parser
 
@@ -639,13 +643,13 @@ INPUT_ERROR, RUN_FAILED = 2, 1  # exit codes (README): 0 success, 1 a run that f
 
 def _errors() -> tuple[tuple, tuple]:
     """The project's own errors: (input errors, run failures)."""
-    from .build import BuildError, UnknownUnit
-    from .master import SimulationError
-    from .measurement import MeasurementError
-    from .optimize import CheckpointError
-    from .results import OutputError
-    from .scenario import ScenarioError
-    from .units import UnitError
+    from railcosim.fmi.build import BuildError, UnknownUnit
+    from railcosim.cosim.master import SimulationError
+    from railcosim.measure.records import MeasurementError
+    from railcosim.optimize.ga import CheckpointError
+    from railcosim.common.results import OutputError
+    from railcosim.scenario.files import ScenarioError
+    from railcosim.fmi.units import UnitError
 
     return ((ScenarioError, MeasurementError, OutputError, CheckpointError, UnknownUnit),
             (SimulationError, UnitError, BuildError))
@@ -661,7 +665,7 @@ _FOLDER_COMMANDS = {"simulate", "stability", "optimize", "compare-sets", "rig", 
 
 def main(argv: list[str] | None = None, supervise: bool | None = None) -> int:
     """The command line. *supervise*: run the command's work in a child process that this one watches
-    (railcosim.supervise); the default is yes for the console command (argv None), no for a call from Python,
+    (railcosim.common.supervise); the default is yes for the console command (argv None), no for a call from Python,
     and ``RAILCOSIM_SUPERVISE=0`` turns it off."""
     import os
     import signal
@@ -676,22 +680,24 @@ def main(argv: list[str] | None = None, supervise: bool | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["validate"]:
         # validate has its own parser (it is also usable alone); hand it the rest untouched
-        from .validate import main as validate_main
+        from railcosim.fmi.validate import main as validate_main
 
         return validate_main(argv[1:])
     debug = "--debug" in argv  # before or after the command
     parser = build_parser()
     args = parser.parse_args([a for a in argv if a != "--debug"])
     args.debug, args.started = debug, started
+    if args.build_dir is not None:  # through the environment, so that the command's child and workers see it too
+        os.environ["RAILCOSIM_BUILD"] = str(args.build_dir.resolve())
     if getattr(args, "force", False) and getattr(args, "out", None) is not None:
-        from .results import allow_foreign
+        from railcosim.common.results import allow_foreign
 
         allow_foreign(args.out)
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
         signal.signal(signal.SIGTERM, _on_sigterm)
     if not supervise:
         return _run(args)
-    from .supervise import run_supervised
+    from railcosim.common.supervise import run_supervised
 
     out = args.out if args.command in _FOLDER_COMMANDS else None
     return run_supervised(lambda: _run(args), args.command, out=out, call_timeout=args.call_timeout)

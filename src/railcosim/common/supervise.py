@@ -1,0 +1,219 @@
+"""A command's work in a child process that the command watches, so that no unit can take a run down silently.
+
+The ``railcosim`` command forks once, at its start: the child does the work, the parent waits and watches a small
+record in memory shared with the child (``CallRecord``). Before every call into a unit the child notes which unit,
+which FMI call and the simulation time, and counts the call (the master's C kernel does the same through the
+record it is given: a few stores per call). So when the child
+
+- returns from a unit's call into a process that is gone (a unit called ``exit()``), or dies by a signal (a unit
+  called ``abort()`` or crashed), the parent says so, naming the unit, the call and the time, and exits with 1;
+- sits in one unit call longer than the bound (``--call-timeout``), the parent stops it and says which call hung.
+
+Either way the parent removes what the child left: its private temporary folder (where the units were unpacked)
+and the partial result of its output folder, whose lock the OS has freed. A command killed from outside (SIGKILL,
+which it cannot pass on) takes its child with it (``die_with_parent``), and the child its figure drawer. A unit cannot run code in the parent:
+the parent never loads one. Units: seconds.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import mmap
+import os
+import shutil
+import signal
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Callable
+
+__all__ = ["CallRecord", "call_record", "note_kernel", "note_call", "end_call", "run_supervised", "CALLS",
+           "die_with_parent"]
+
+CALLS = {1: "fmi2SetReal", 2: "fmi2SetRealInputDerivatives", 3: "fmi2DoStep", 4: "fmi2GetReal",
+         5: "fmi2GetReal (record)"}  # the C kernel's call codes (kernel.c)
+DEFAULT_CALL_TIMEOUT_S = 300.0
+
+
+class CallRecord(ctypes.Structure):
+    """The unit call in progress (``Failure`` in kernel.c): the kernel's slot, the call's code, the status
+    of a failed call, whether a call is in progress, the simulation time (s) and a count of calls."""
+
+    _fields_ = [("slot", ctypes.c_int), ("call", ctypes.c_int), ("status", ctypes.c_int), ("in_call", ctypes.c_int),
+                ("time", ctypes.c_double), ("seq", ctypes.c_long)]
+
+
+class _Shared(ctypes.Structure):
+    _fields_ = [("record", CallRecord), ("finished", ctypes.c_int), ("kernel", ctypes.c_int),
+                ("text", ctypes.c_char * 8000)]
+
+
+_SHARED: _Shared | None = None  # set in a supervised child
+
+
+def call_record() -> CallRecord:
+    """The record the C kernel writes its calls and failures into: the shared one under supervision."""
+    return _SHARED.record if _SHARED is not None else CallRecord()
+
+
+def note_kernel(labels: list[str]) -> None:
+    """The C kernel is about to run these slots (labels in slot order): its record's slot indexes them."""
+    if _SHARED is not None:
+        _SHARED.text = "\n".join(labels).encode()[:7999]
+        _SHARED.kernel = 1
+
+
+def note_call(label: str, call: str, t: float) -> None:
+    """A call from Python into a unit begins: *label* names the unit, *call* the FMI call, *t* the time (s)."""
+    if _SHARED is not None:
+        _SHARED.kernel = 0
+        _SHARED.text = f"{label}\t{call}".encode()[:7999]
+        r = _SHARED.record
+        r.time, r.in_call, r.seq = t, 1, r.seq + 1
+
+
+def end_call() -> None:
+    if _SHARED is not None:
+        _SHARED.record.in_call = 0
+
+
+def _where(shared: _Shared) -> str:
+    """The unit call the child was in, in words."""
+    r = shared.record
+    text = shared.text.decode(errors="replace")
+    if shared.kernel:
+        labels = text.split("\n")
+        label = labels[r.slot] if 0 <= r.slot < len(labels) else f"slot {r.slot}"
+        return f"{label}, in {CALLS.get(r.call, 'a call')} at t = {r.time:.6g} s"
+    label, _, call = text.partition("\t")
+    return f"{label}, in {call} at t = {r.time:.6g} s" if label else "no unit"
+
+
+def _signal_name(sig: int) -> str:
+    try:
+        return signal.Signals(sig).name
+    except ValueError:
+        return f"signal {sig}"
+
+
+def die_with_parent(parent: int) -> None:
+    """In a forked child: end it (SIGKILL) when *parent* ends, as the work of a command killed from outside must
+    (Linux's PR_SET_PDEATHSIG; elsewhere nothing). Without it the child would go on writing into the output folder
+    and hold its lock, and the next run into the folder would be refused."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent ended before the request took effect
+        os._exit(1)
+
+
+def run_supervised(work: Callable[[], int], command: str, out: Path | None = None,
+                   call_timeout: float = DEFAULT_CALL_TIMEOUT_S) -> int:
+    """Run *work* (returns an exit code) in a child process and watch it; the exit code of the command.
+    *out*: the command's output folder, cleaned up after a child that died."""
+    global _SHARED
+
+    region = mmap.mmap(-1, ctypes.sizeof(_Shared))  # anonymous and shared: the child's writes are seen here
+    shared = _Shared.from_buffer(region)
+    private_tmp = tempfile.mkdtemp(prefix="railcosim-run-")
+    sys.stdout.flush()
+    sys.stderr.flush()
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:  # the child: do the work, run the exit handlers, say it finished
+        die_with_parent(parent)
+        os.environ["TMPDIR"] = private_tmp
+        tempfile.tempdir = private_tmp
+        _SHARED = shared
+        code = 1
+        try:
+            code = work()
+        except SystemExit as e:
+            code = e.code if isinstance(e.code, int) else 1
+        except BaseException:  # work() reports the project's errors itself; anything else is a bug of ours
+            import traceback
+
+            traceback.print_exc()
+        finally:
+            try:
+                import atexit
+
+                atexit._run_exitfuncs()
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                shared.finished = 1
+                os._exit(code)
+    return _watch(pid, shared, command, out, call_timeout, private_tmp)
+
+
+def _watch(pid: int, shared: _Shared, command: str, out: Path | None, call_timeout: float,
+           private_tmp: str) -> int:
+    def forward(signum, frame):
+        try:
+            os.kill(pid, signum)
+        except ProcessLookupError:
+            pass
+
+    # a terminal's Ctrl-C reaches the child itself (one process group); a TERM or HUP sent to us is passed on
+    previous = {s: signal.signal(s, forward) for s in (signal.SIGTERM, signal.SIGHUP)}
+    previous[signal.SIGINT] = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    hung = None
+    try:
+        seq, since = None, time.monotonic()
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                break
+            r = shared.record
+            if not r.in_call or r.seq != seq:
+                seq, since = r.seq, time.monotonic()
+            elif time.monotonic() - since > call_timeout:
+                hung = _where(shared)
+                os.kill(pid, signal.SIGKILL)
+                _, status = os.waitpid(pid, 0)
+                break
+            time.sleep(0.01)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        shutil.rmtree(private_tmp, ignore_errors=True)
+    if hung is not None:
+        message = (f"{hung}: no return within {call_timeout:g} s; the run was stopped (--call-timeout sets the "
+                   "bound)")
+    elif os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        where = _where(shared) if shared.record.in_call else "outside any unit call"
+        if sig in (signal.SIGKILL, signal.SIGTERM, signal.SIGINT):
+            message = f"the run was ended from outside by {_signal_name(sig)} ({where})"
+        else:
+            message = f"the run crashed with {_signal_name(sig)}: {where}"
+    elif not shared.finished:
+        where = _where(shared) if shared.record.in_call else "outside any unit call"
+        message = (f"the process ended with exit code {os.WEXITSTATUS(status)} before the run finished: {where}; "
+                   "a unit must report an error by returning fmi2Error, not end the process")
+    else:
+        return os.WEXITSTATUS(status)
+    print(f"railcosim {command}: error: {message}", file=sys.stderr)
+    if out is not None:
+        _clean(out, command)
+    return 1
+
+
+def _clean(out: Path, command: str) -> None:
+    """Remove the partial result of a child that died; the previous complete result stays."""
+    from railcosim.common.results import OutputError, recover, release_lock
+
+    try:
+        notes = recover(out)
+    except (OutputError, OSError):
+        return
+    finally:
+        release_lock(out)
+    for note in notes:
+        print(f"railcosim {command}: {note}", file=sys.stderr)

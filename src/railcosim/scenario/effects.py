@@ -1,0 +1,323 @@
+"""The effects catalogue: physical effects a model of the car may lack, each a real extension of a unit switched on
+by its parameters (docs/effects.md).
+
+A scenario adds an effect in one line, by the effect's own parameters (units allowed, as everywhere)::
+
+    [effects]
+    carbody_bending = { frequency = "9.5 Hz", damping = 0.03 }
+
+``apply_effects`` turns that into the units' start values (``carbody."bending.frequency"`` ...) when the scenario is
+loaded, so every command that runs the car (simulate, compare, the GA, SSP export) runs it with the effect. The
+diagnosis (diagnose.py) fits each effect's ``fitted`` parameters to a measurement, within their ``low``..``high``.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+__all__ = ["Parameter", "Effect", "CATALOGUE", "effect", "apply_effects", "with_effects", "unit_values",
+           "model_value", "present_values", "EffectError"]
+
+
+class EffectError(ValueError):
+    """An effect named in a scenario is unknown or given wrong values."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    unit: str            # SI, as the units write it
+    low: float           # the range the diagnosis fits within (and a scenario may give)
+    high: float
+    guess: float         # where a fit starts when neither the signature nor the model suggests better
+    description: str
+    log: bool = True     # fitted on a log scale (a stiffness, an amplitude) or a linear one
+    integer: bool = False
+
+
+@dataclass(frozen=True)
+class Effect:
+    name: str
+    title: str
+    unit: str                        # the unit it extends
+    description: str                 # the physics, in a sentence or two
+    signature: str                   # what it leaves in the residual (docs/effects.md, domain notes section 6)
+    parameters: tuple[Parameter, ...]
+    fitted: tuple[str, ...]          # the parameters a diagnosis fits; the others keep their given values
+    to_units: Callable[[dict, dict], dict] = field(repr=False)     # (values, base tables) -> {table: {var: value}}
+    from_units: Callable[[dict], dict | None] = field(repr=False)  # base tables -> the values in the model, or None
+
+    def parameter(self, name: str) -> Parameter:
+        return next(p for p in self.parameters if p.name == name)
+
+    def defaults(self) -> dict:
+        return {p.name: p.guess for p in self.parameters}
+
+
+def model_value(tables: dict, table: str, name: str, unit: str) -> Any:
+    """The value the model holds: the scenario's table, else the unit's start value."""
+    from railcosim.fmi.build import default_start_values, read_unit
+
+    value = (tables.get(table) or {}).get(name)
+    if value is None:
+        value = default_start_values(unit).get(name, read_unit(unit).variable(name).start)
+    if isinstance(value, str):
+        if value in ("true", "false"):
+            return value == "true"
+        try:
+            return float(value)
+        except ValueError:
+            from railcosim.common.quantities import to_si
+
+            return to_si(value, read_unit(unit).variable(name).unit or "1")
+    return value
+
+
+def _bending_units(v: dict, tables: dict) -> dict:
+    out = {"bending.frequency": v["frequency"], "bending.damping": v["damping"]}
+    if "length" in v:
+        out["bending.length"] = v["length"]
+    return {"carbody": out}
+
+
+def _bending_present(tables: dict) -> dict | None:
+    f = float(model_value(tables, "carbody", "bending.frequency", "Carbody"))
+    if f <= 0:
+        return None
+    return {"frequency": f, "damping": float(model_value(tables, "carbody", "bending.damping", "Carbody")),
+            "length": float(model_value(tables, "carbody", "bending.length", "Carbody"))}
+
+
+def _flow_units(v: dict, tables: dict) -> dict:
+    return {"air_spring": {"pipeFlow": True, "pipeLength": v["pipe_length"], "pipeDiameter": v["pipe_diameter"]}}
+
+
+def _flow_present(tables: dict) -> dict | None:
+    if not model_value(tables, "air_spring", "pipeFlow", "AirSpring"):
+        return None
+    return {"pipe_length": float(model_value(tables, "air_spring", "pipeLength", "AirSpring")),
+            "pipe_diameter": float(model_value(tables, "air_spring", "pipeDiameter", "AirSpring"))}
+
+
+def _blowoff_units(v: dict, tables: dict) -> dict:
+    a1 = float(model_value(tables, "bogie", "secondaryDamper.a1", "Bogie"))
+    knee, a2 = v["knee_velocity"], v["ratio"] * a1
+    b2 = (a1 - a2) * knee  # continuous at the knee: a1 knee = a2 knee + b2
+    return {"bogie": {"secondaryDamper.knee": knee, "secondaryDamper.a2": a2, "secondaryDamper.b2": b2,
+                      "secondaryDamper.a3": a2, "secondaryDamper.b3": -b2}}
+
+
+def _blowoff_present(tables: dict) -> dict | None:
+    get = {n: float(model_value(tables, "bogie", f"secondaryDamper.{n}", "Bogie")) for n in ("a1", "knee", "a2", "b2")}
+    if abs(get["a2"] - get["a1"]) <= 1e-9 * get["a1"] and abs(get["b2"]) <= 1e-9 * get["a1"]:
+        return None
+    return {"knee_velocity": get["knee"], "ratio": get["a2"] / get["a1"]}
+
+
+def _roundness_units(v: dict, tables: dict) -> dict:
+    out = {"outOfRound.order": int(round(v["order"])), "outOfRound.amplitude": v["amplitude"]}
+    for side in (1, 2):
+        if f"phase_{side}" in v:
+            out[f"outOfRound.phase[{side}]"] = v[f"phase_{side}"]
+    return {"track_contact": out}
+
+
+def _roundness_present(tables: dict) -> dict | None:
+    a = float(model_value(tables, "track_contact", "outOfRound.amplitude", "TrackContact"))
+    if a <= 0:
+        return None
+    return {"order": int(model_value(tables, "track_contact", "outOfRound.order", "TrackContact")), "amplitude": a,
+            "phase_1": float(model_value(tables, "track_contact", "outOfRound.phase[1]", "TrackContact")),
+            "phase_2": float(model_value(tables, "track_contact", "outOfRound.phase[2]", "TrackContact"))}
+
+
+def _buffer_units(v: dict, tables: dict) -> dict:
+    stop = float(model_value(tables, "bogie", "buffer.stop", "Bogie"))
+    return {"bogie": {"buffer.gap": v["gap"], "buffer.forceFactor": v["force_factor"],
+                      "buffer.stop": max(stop, v["gap"] + 0.01)}}
+
+
+def _buffer_present(tables: dict) -> dict | None:
+    return {"gap": float(model_value(tables, "bogie", "buffer.gap", "Bogie")),
+            "force_factor": float(model_value(tables, "bogie", "buffer.forceFactor", "Bogie"))}
+
+
+def _friction_units(v: dict, tables: dict) -> dict:
+    return {"bogie": {"friction.force": v["force"], "friction.stiffness": v["stiffness"]}}
+
+
+def _friction_present(tables: dict) -> dict | None:
+    f = float(model_value(tables, "bogie", "friction.force", "Bogie"))
+    if f <= 0:
+        return None
+    return {"force": f, "stiffness": float(model_value(tables, "bogie", "friction.stiffness", "Bogie"))}
+
+
+CATALOGUE: dict[str, Effect] = {e.name: e for e in (
+    Effect("carbody_bending", "carbody first vertical bending mode", "Carbody",
+           "The body shell bends as a free-free beam: a mode near 8-14 Hz excited through the pivots, with the "
+           "centre and the ends moving in anti-phase.",
+           "an extra peak at a fixed frequency (the same at every speed), strongest at mid-floor",
+           (Parameter("frequency", "Hz", 5.0, 25.0, 10.0, "natural frequency of the mode", log=False),
+            Parameter("damping", "1", 0.005, 0.2, 0.03, "its damping ratio"),
+            Parameter("length", "m", 10.0, 40.0, 25.0, "length of the body shell (the mode's shape)", log=False)),
+           ("frequency", "damping"), _bending_units, _bending_present),
+    Effect("air_spring_flow", "air spring reservoir and pipe dynamics", "AirSpring",
+           "Air flows through the pipe between bag and reservoir: the air column's mass and the pipe loss give a "
+           "stiffness and damping that change with frequency, where a plain spring has one static stiffness.",
+           "bounce and pitch peaks shifted and damped wrongly below about 3 Hz, the stiffening above them",
+           (Parameter("pipe_length", "m", 0.4, 8.0, 2.0, "length of the pipe to the reservoir"),
+            Parameter("pipe_diameter", "m", 0.015, 0.09, 0.04, "inner diameter of the pipe")),
+           ("pipe_length", "pipe_diameter"), _flow_units, _flow_present),
+    Effect("damper_blowoff", "secondary damper blow-off (bilinear)", "Bogie",
+           "The secondary dampers' blow-off valves open above a knee velocity, after which the force grows at a "
+           "fraction of the low-speed rate.",
+           "an error that grows with the amplitude (worse on rough track, at speed), where the damper moves fast",
+           (Parameter("knee_velocity", "m/s", 0.01, 0.3, 0.05, "relative velocity at which the valves open"),
+            Parameter("ratio", "1", 0.05, 1.0, 0.3, "damping rate above the knee over the rate below it")),
+           ("knee_velocity", "ratio"), _blowoff_units, _blowoff_present),
+    Effect("wheel_out_of_roundness", "wheel out-of-roundness", "TrackContact",
+           "Polygonal (or eccentric) wheels: the radius varies with the wheel's turn, a periodic excitation at the "
+           "harmonics of the wheel rotation.",
+           "narrow peaks at n v/(pi D) that move with speed, strongest on the axle box",
+           (Parameter("order", "1", 1, 20, 1, "harmonic order (1 eccentric, n an n-sided polygon)", log=False,
+                      integer=True),
+            Parameter("amplitude", "m", 5e-6, 2e-3, 1e-4, "amplitude of the radius variation"),
+            Parameter("phase_1", "rad", -math.pi, math.pi, 0.0, "phase of the left wheel", log=False),
+            # the spectra see only the right wheel's phase against the left one's (in phase: bounce; against:
+            # roll), so that one is fitted, from a start that has both
+            Parameter("phase_2", "rad", -math.pi, math.pi, math.pi / 2, "phase of the right wheel", log=False)),
+           ("order", "amplitude", "phase_2"), _roundness_units, _roundness_present),
+    Effect("lateral_buffer", "lateral buffer contact", "Bogie",
+           "The carbody meets the lateral buffers on the bogie once the lateral play (the gap) is used up.",
+           "lateral only: a spiky residual with a high kurtosis, when the relative displacement exceeds the gap",
+           (Parameter("gap", "m", 0.002, 0.03, 0.01, "free lateral play before the buffer"),
+            Parameter("force_factor", "1", 0.1, 20.0, 1.0, "buffer force over that of eq. (10)")),
+           ("gap", "force_factor"), _buffer_units, _buffer_present),
+    Effect("suspension_friction", "friction in the secondary suspension", "Bogie",
+           "Dry friction beside the secondary vertical dampers (guides, seals, bearings): it sticks at small motion, "
+           "stiffening the suspension, and slides at its friction force.",
+           "worse at small amplitude (the stick stiffens), a sign(v) term and broadband harmonics",
+           (Parameter("force", "N", 100.0, 20000.0, 1500.0, "sliding force of each element"),
+            Parameter("stiffness", "N/m", 1e5, 2e7, 2e6, "stiffness while it sticks")),
+           ("force", "stiffness"), _friction_units, _friction_present),
+)}
+
+
+def effect(name: str) -> Effect:
+    if name not in CATALOGUE:
+        close = difflib.get_close_matches(name, list(CATALOGUE), n=1)
+        hint = f"did you mean '{close[0]}'?" if close else "the catalogue holds " + ", ".join(CATALOGUE)
+        raise EffectError(f"no effect '{name}'; {hint}")
+    return CATALOGUE[name]
+
+
+def unit_values(name: str, values: dict, tables: dict) -> dict:
+    """The units' start values, by scenario table, that put effect *name* with *values* into a model whose tables are
+    *tables* (the values not given keep the model's, or the parameter's guess)."""
+    e = effect(name)
+    full = {**{p.name: p.guess for p in e.parameters if p.name in e.fitted}, **(e.from_units(tables) or {}), **values}
+    return e.to_units(full, tables)
+
+
+def present_values(name: str, tables: dict) -> dict | None:
+    """The values of effect *name* the model with *tables* already holds, or None when the model lacks it."""
+    return effect(name).from_units(tables)
+
+
+def _checked(scenario, name: str, given: Any) -> dict:
+    where = f"effects.{name}"
+    try:
+        e = effect(name)
+    except EffectError as err:
+        raise scenario.error(where, str(err)) from None
+    if not isinstance(given, dict):
+        raise scenario.error(where, f"expected a table of {e.title}'s parameters: "
+                                    + ", ".join(f"{p.name} ({p.unit})" for p in e.parameters))
+    values = {}
+    for key, value in given.items():
+        names = [p.name for p in e.parameters]
+        if key not in names:
+            close = difflib.get_close_matches(key, names, n=1)
+            hint = f"did you mean '{close[0]}'?" if close else "its parameters are " + ", ".join(names)
+            raise scenario.error(where, f"{name} has no parameter '{key}'; {hint}")
+        p = e.parameter(key)
+        if isinstance(value, str):
+            from railcosim.common.quantities import QuantityError, to_si
+
+            try:
+                value = to_si(value, p.unit)
+            except QuantityError as err:
+                raise scenario.error(where, f"{key} is in {p.unit}: {err}") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise scenario.error(where, f"expected a number ({p.unit}), got {value!r}")
+        if p.integer and value != int(value):
+            raise scenario.error(where, f"{key} is a whole number, got {value!r}")
+        if not p.low <= value <= p.high:
+            raise scenario.error(where, f"{key} = {value:g} {p.unit} is outside the range "
+                                                   f"[{p.low:g}, {p.high:g}] {p.unit} this effect takes")
+        values[key] = int(value) if p.integer else float(value)
+    return values
+
+
+def apply_effects(scenario) -> None:
+    """Merge the scenario's ``[effects]`` into its units' tables (called when a scenario is loaded). A unit value the
+    scenario sets itself and an effect sets differently is an error: one of the two would be ignored."""
+    for name, given in dict(scenario.get("effects") or {}).items():
+        values = _checked(scenario, name, given)
+        for table, entries in unit_values(name, values, scenario.data).items():
+            target = scenario.data.setdefault(table, {})
+            for var, value in entries.items():
+                own = target.get(var)
+                # the same file setting both is a contradiction; a base it extends is overridden by the effect
+                if own is not None and _origin_file(scenario, f"{table}.{var}") == \
+                        _origin_file(scenario, f"effects.{name}") and not _same(own, value):
+                    where = scenario.where(f"{table}.{var}")
+                    raise scenario.error(f"effects.{name}", f"sets {table}.\"{var}\" = {value!r}, which the "
+                                                            f"scenario sets to {own!r} at {where}")
+                target[var] = value
+                scenario.origins.setdefault(f"{table}.{var}", scenario.origins.get(f"effects.{name}", "--set"))
+
+
+def _origin_file(scenario, dotted: str):
+    origin = scenario.origins.get(dotted)
+    return origin if origin == "--set" or origin is None else str(origin[0])
+
+
+def _same(a: Any, b: Any) -> bool:
+    try:
+        return math.isclose(float(a), float(b), rel_tol=1e-12)
+    except (TypeError, ValueError):
+        return a == b
+
+
+def with_effects(scenario, effects: dict[str, dict], without: bool = False):
+    """A copy of *scenario* with *effects* ({name: values}) added to its model (values not given keep the model's);
+    with *without*, the effects the scenario itself names are taken out first (the model before they were added)."""
+    source = scenario.base_data if without and scenario.base_data is not None else scenario.data
+    data = copy.deepcopy(source)
+    origins = dict(scenario.origins)
+    if without:
+        data.pop("effects", None)
+    for name, values in effects.items():
+        for table, entries in unit_values(name, values, data).items():
+            data.setdefault(table, {}).update(entries)
+    return dataclasses.replace(scenario, data=data, origins=origins, base_data=None)
+
+
+def effects_markdown() -> str:
+    """The catalogue as Markdown tables (docs/effects.md holds this text; tests/test_effects.py checks it)."""
+    out = []
+    for e in CATALOGUE.values():
+        out.append(f"### `{e.name}`: {e.title}\n\n{e.description} Unit: {e.unit}. Signature: {e.signature}.\n")
+        out.append("| parameter | unit | range | fitted | what it is |\n|---|---|---|---|---|")
+        for p in e.parameters:
+            out.append(f"| `{p.name}` | {p.unit} | {p.low:g} .. {p.high:g} | {'yes' if p.name in e.fitted else 'no'} "
+                       f"| {p.description} |")
+        out.append("")
+    return "\n".join(out)
