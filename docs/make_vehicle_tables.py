@@ -18,6 +18,7 @@ from railcosim.common.paths import scenarios_dir
 from railcosim.scenario.files import load_scenario
 from railcosim.vehicle.simulate import run_scenario
 from railcosim.fmi.units import UnitError
+from railcosim.vehicle.simulate import read_timeseries
 
 FLAGSHIP = scenarios_dir() / "straight-80kmh.toml"
 # (label, pipe diameter mm, pipe length m, reservoir volume L, the paper's Wz)
@@ -87,7 +88,6 @@ def integrator_steps(out: Path) -> None:
 
 def macro_step(out: Path) -> None:
     """Error against the macro step, with the run at 0.125 ms as the reference: Wz and the carbody PSD."""
-    import csv
 
     import matplotlib
 
@@ -101,10 +101,7 @@ def macro_step(out: Path) -> None:
     for h in steps:
         folder = out / f"h{h * 1e3:g}"
         s = run(folder, [f"simulation.macro_step_s={h!r}", "simulation.duration_s=20.0"])
-        with open(folder / "timeseries.csv") as f:
-            rows = list(csv.reader(f))
-        k = rows[0].index("carbody.sensor[1].a[3]")
-        a = np.array([float(r[k]) for r in rows[1:]])[1000:]  # after the 5 s settling at 200 Hz
+        a = read_timeseries(folder / "timeseries.csv")[0]["carbody.sensor[1].a[3]"][1000:]  # after the 5 s settling at 200 Hz
         runs[h] = (s, acceleration_psd(a, 200.0))
         print(f"  step {h * 1e3:g} ms: Wz {s['wz_vertical_mean']:.5f}, {s['wall_s']:.1f} s", file=sys.stderr)
     ref_s, (f, ref_p) = runs[steps[0]]

@@ -3,7 +3,6 @@ previous complete result or a complete new one, never a mixture; the next run sa
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import random
@@ -18,6 +17,7 @@ import pytest
 
 from railcosim.common.paths import scenarios_dir
 from railcosim.common.results import MARKER
+from railcosim.vehicle.simulate import read_timeseries
 
 SHORT = ["--set", "simulation.duration_s=7.0", "--set", "simulation.settle_s=2.0"]
 
@@ -33,11 +33,8 @@ def assert_complete(out: Path) -> dict:
     marker = json.loads((out / MARKER).read_text())  # ours, complete, listing what it wrote
     assert marker["complete"] and marker["entries"] == sorted(["summary.json", *summary["files"]])
     assert sorted(p.name for p in out.iterdir()) == sorted([MARKER, "summary.json", *summary["files"]])
-    with open(out / "timeseries.csv") as f:
-        rows = list(csv.reader(f))
-    k = rows[0].index("carbody.sensor[1].a[3]")
-    t = np.array([float(r[0]) for r in rows[1:]])
-    a = np.array([float(r[k]) for r in rows[1:]])[t >= 2.0]
+    series, _ = read_timeseries(out / "timeseries.csv")
+    a = series["carbody.sensor[1].a[3]"][series["time_s"] >= 2.0]
     assert np.sqrt(np.mean(a ** 2)) == pytest.approx(summary["comfort"]["carbody_front_z"]["rms_m_s2"], rel=1e-6)
     return summary
 
@@ -69,7 +66,7 @@ def test_the_next_run_says_what_an_interrupted_run_left(tmp_path):
     partial = out.with_name("run.partial")
     partial.mkdir()
     (partial / MARKER).write_text('{"railcosim": "0.1.0", "complete": false, "entries": []}')
-    (partial / "timeseries.csv").write_text("time_s\n0.0\n")
+    (partial / "timeseries.csv").write_text("time_s [s]\n0.0\n")
     done = subprocess.run(command(out, 60.0), check=True, capture_output=True, text=True)
     assert "was interrupted before it finished" in done.stderr and "previous complete result is kept" in done.stderr
     assert not partial.exists() and assert_complete(out)["air_spring"]["reservoirVolume"] == pytest.approx(0.06)

@@ -138,3 +138,15 @@ def test_no_module_is_longer_than_a_thousand_lines():
     diagnosis."""
     long = {name: n for name, path in modules().items() if (n := len(path.read_text().splitlines())) > 1000}
     assert long == {}
+
+
+def test_the_readme_table_names_every_subpackage_and_module():
+    """README.md's table of the package: a row per subpackage, naming each of its modules."""
+    readme = (PACKAGE.parents[1] / "README.md").read_text()
+    for name in modules():
+        parts = name.split(".")  # railcosim, subpackage, module (or a subpackage of it: contact/)
+        if len(parts) < 3:
+            continue
+        row = next((line for line in readme.splitlines() if line.startswith(f"| `  {parts[1]}/` |")), None)
+        assert row is not None, f"README.md has no row for railcosim.{parts[1]}"
+        assert f"`{parts[2]}" in row, f"README.md's row for {parts[1]}/ does not name {parts[2]}"

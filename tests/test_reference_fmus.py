@@ -5,7 +5,6 @@ FMI 2.0 and SSP 1.0 contracts that a master must honour with them."""
 from __future__ import annotations
 
 import json
-import shutil
 import zipfile
 from pathlib import Path
 
@@ -14,6 +13,7 @@ import pytest
 
 from railcosim.cli import main
 from railcosim.cosim.master import Component, Connection, Master, System
+from railcosim.vehicle.simulate import read_timeseries
 
 REF = Path(__file__).with_name("data") / "reference-fmus"
 
@@ -226,15 +226,15 @@ def test_ssp_unconnected_outputs_start_time_and_step(tmp_path, capsys):
                        fmus=("Dahlquist",), start=1.0, stop=3.0)
     summary = _run(package, tmp_path / "out")
     assert summary["start_s"] == 1.0 and summary["macro_step_s"] == 0.1
-    series = np.genfromtxt(tmp_path / "out" / "timeseries.csv", delimiter=",", names=True)
+    series, units = read_timeseries(tmp_path / "out" / "timeseries.csv")
     assert series["time_s"][0] == pytest.approx(1.0) and series["time_s"][-1] == pytest.approx(3.0)
-    assert len(series) == 21 and "dx" in series.dtype.names
-    assert series["dx"][0] == pytest.approx(1.0)  # x starts at 1 at the start time, whenever that is
+    assert len(series["time_s"]) == 21 and "d.x" in series and units["time_s"] == "s"
+    assert series["d.x"][0] == pytest.approx(1.0)  # x starts at 1 at the start time, whenever that is
     # Dahlquist x' = -k x with forward Euler inside: its reference output, shifted to the start time
-    np.testing.assert_allclose(series["dx"], reference("Dahlquist")["x"][:21], rtol=1e-8)  # the CSV's 9 digits
+    np.testing.assert_allclose(series["d.x"], reference("Dahlquist")["x"][:21], rtol=1e-8)  # the CSV's 9 digits
     summary = _run(package, tmp_path / "fine", "--step", "0.05")
     assert summary["macro_step_s"] == 0.05
-    assert len(np.genfromtxt(tmp_path / "fine" / "timeseries.csv", delimiter=",", names=True)) == 41
+    assert len(read_timeseries(tmp_path / "fine" / "timeseries.csv")[0]["time_s"]) == 41
 
 
 def test_ssp_stair_stops_at_nine_seconds_and_keeps_its_result(tmp_path, capsys):

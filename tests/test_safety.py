@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 
@@ -11,6 +10,7 @@ import numpy as np
 import pytest
 
 from railcosim.vehicle import safety
+from railcosim.vehicle.simulate import read_timeseries
 
 DT = 0.005  # s, the simulate command's output interval in the flagship
 
@@ -216,9 +216,8 @@ def test_simulate_writes_the_safety_figures(tmp_path, capsys):
     assert "safety.png" in summary["files"] and (out / "safety.png").stat().st_size > 1000
     assert "Running safety" in (out / "report.html").read_text()
 
-    with open(out / "timeseries.csv") as f:
-        rows = list(csv.reader(f))
-    series = {name: np.array([float(r[k]) for r in rows[1:]]) for k, name in enumerate(rows[0])}
+    series, units = read_timeseries(out / "timeseries.csv")
+    assert units["wheelset11.wheel[1].Q"] == "N" and units["wheelset11.wheel[1].Y/Q"] == "1"
     for name in safety.wheel_names():
         q, y = series[f"{name}.Q"], series[f"{name}.Y"]
         np.testing.assert_allclose(series[f"{name}.dQ/Q0"], (q - q[0]) / q[0], rtol=1e-6, atol=1e-8)

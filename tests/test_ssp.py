@@ -4,7 +4,6 @@ another tool would write it, runs; a package that would unpack outside its folde
 from __future__ import annotations
 
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +13,7 @@ from railcosim.common.paths import scenarios_dir
 from railcosim.scenario.files import load_scenario
 from railcosim.vehicle.simulate import run_scenario
 from railcosim.vehicle.ssp import SspError, export_ssp, read_ssp, run_ssp, validate_ssd
+from railcosim.vehicle.simulate import read_timeseries
 
 SHORT = ["simulation.duration_s=7.0", "simulation.settle_s=2.0"]
 
@@ -89,8 +89,9 @@ def test_a_package_written_by_another_tool_runs(tmp_path):
     direct = Master(system((mass, coupler)), 1e-3, record=["a.x"], output_interval=1e-3).run(2.0)
     assert summary["simulated_s"] == pytest.approx(2.0)
     assert summary["final"]["a.x"] == direct["a.x"][-1]
-    series = np.genfromtxt(tmp_path / "out" / "timeseries.csv", delimiter=",", names=True)
-    assert np.ptp(series["ax"]) > 1e-3  # the masses swing: the run is not of a system at rest
+    series, units = read_timeseries(tmp_path / "out" / "timeseries.csv")
+    assert units["a.x"] == "m"  # the component's own unit, from its modelDescription
+    assert np.ptp(series["a.x"]) > 1e-3  # the masses swing: the run is not of a system at rest
 
 
 def test_a_package_entry_outside_its_folder_is_refused(tmp_path):

@@ -9,6 +9,7 @@ import pytest
 
 from railcosim.cli import main
 from railcosim.common.paths import scenarios_dir
+from railcosim.vehicle.simulate import read_timeseries
 
 G = 9.81
 CAR = 33142 + 2 * 2841.3 + 4 * 1747  # kg, Table 1
@@ -21,11 +22,7 @@ def flagship(tmp_path_factory):
                  "--set", "simulation.duration_s=16.0", "--set", "simulation.settle_s=6.0"])
     assert code == 0
     summary = json.loads((out / "summary.json").read_text())
-    import csv
-
-    with open(out / "timeseries.csv") as f:
-        rows = list(csv.reader(f))
-    series = {name: np.array([float(r[k]) for r in rows[1:]]) for k, name in enumerate(rows[0])}
+    series, _ = read_timeseries(out / "timeseries.csv")
     return out, summary, series
 
 
@@ -100,7 +97,7 @@ def test_the_time_series_keeps_nine_digits(flagship):
     names, cells = header.split(","), first.split(",")
     assert len(cells) == len(names)
     for name, cell in zip(names, cells):
-        assert cell == f"{series[name][0]:.9g}", name
+        assert cell == f"{series[name.rpartition(' [')[0]][0]:.9g}", name
 
 
 def test_the_report_is_one_file_with_both_psds(flagship):

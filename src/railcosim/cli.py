@@ -88,19 +88,18 @@ def _air_suspension_overrides(args: argparse.Namespace) -> list[str]:
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:
+    from railcosim.api import load_scenario, rig
     from railcosim.common.paths import scenarios_dir
-    from railcosim.airspring.rig import run_rig_scenario
-    from railcosim.scenario.files import load_scenario
 
     overrides = list(args.set or []) + _air_suspension_overrides(args)
     if args.amplitude is not None:
         overrides.append(f"rig.amplitude_mm={args.amplitude!r}")
-    scenario = load_scenario(args.scenario or scenarios_dir() / "airspring-normal.toml", overrides)
+    scenario = load_scenario(args.scenario or scenarios_dir() / "airspring-normal.toml", set=overrides)
     swept = (scenario.get("rig.sweep") or {}).get("parameter")
     if swept and any(o.replace(" ", "").startswith(f"air_spring.{swept}=") for o in overrides):
         # one value of the swept parameter was asked for on the command line: it replaces the sweep
         del scenario.data["rig"]["sweep"]
-    summary = run_rig_scenario(scenario, args.out, fmu=args.fmu, show_progress=not args.quiet)
+    summary = rig(scenario, args.out, unit=args.fmu, progress=not args.quiet).summary
     for c in summary["configurations"]:
         print(f"{c['direction']:>12}  {c['label']:<32} peak loss angle {c['peak_loss_angle_deg']:6.2f} deg "
               f"at {c['peak_frequency_hz']:6.2f} Hz")
@@ -114,8 +113,7 @@ def _cmd_rig(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from railcosim.vehicle.simulate import run_scenario
-    from railcosim.scenario.files import load_scenario
+    from railcosim.api import load_scenario, simulate
 
     if args.scenario.suffix.lower() == ".ssp":
         from railcosim.vehicle.ssp import run_ssp
@@ -138,9 +136,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         if args.step is not None:
             raise ValueError(f"{args.scenario}: --step is for SSP packages; a scenario's macro step is "
                              "--set simulation.macro_step_s=...")
-        scenario = load_scenario(args.scenario, list(args.set or []) + _air_suspension_overrides(args))
-        summary = run_scenario(scenario, args.out, show_progress=not args.quiet,
-                               monolithic_substeps=args.monolithic, command_started=args.started)
+        scenario = load_scenario(args.scenario, set=list(args.set or []) + _air_suspension_overrides(args))
+        summary = simulate(scenario, args.out, progress=not args.quiet, monolithic=args.monolithic,
+                           started=args.started).summary
     print(f"{summary['title']}: {summary['simulated_s']:.1f} s simulated in {summary['end_to_end_s']:.1f} s end to "
           f"end ({summary['realtime_factor_end_to_end']:.1f} x real time); the co-simulation "
           f"{summary['cosimulation_s']:.1f} s ({summary['realtime_factor']:.1f} x real time)")
@@ -267,54 +265,27 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+    from railcosim.api import optimize
+    from railcosim.optimize.ga import GAConfig
 
-    from railcosim.fmi.build import build_unit
-    from railcosim.optimize.evaluation import Evaluator, FitnessCache, context_key
-    from railcosim.optimize.genome import decode
-    from railcosim.optimize.ga import GAConfig, check_resume, run_ga
-    from railcosim.common.paths import build_dir
-    from railcosim.common.plots import plot_ga
-    from railcosim.scenario.files import load_scenario
-
-    overrides = list(args.set or [])
-    load_scenario(args.scenario, overrides)  # a bad scenario fails here, before any worker starts
-    context = context_key(args.scenario, overrides)
     config = GAConfig(population=args.population, generations=args.generations, seed=args.seed,
                       crossover_rate=args.crossover_rate, mutation_rate=args.mutation_rate,
                       max_volume_l=args.max_reservoir_volume,
-                      max_length_cm=None if args.max_pipe_length is None else args.max_pipe_length * 100,
-                      context=context)
-    if args.resume and not args.pareto_volumes:
-        check_resume(config, args.out)
-    cache = FitnessCache(build_dir() / "cache" / "fitness.sqlite", context)
-    with Evaluator(args.scenario, overrides, cache, args.workers, args.scheduler) as evaluator, \
-            tqdm(total=config.generations, desc="GA", unit="gen", disable=args.quiet) as bar:
-        def progress(generation: int, record: dict) -> None:
-            bar.n = generation
-            bar.set_postfix(best_wz=f"{record['best_wz']:.3f}" if record["best_wz"] else "-")
-            bar.refresh()
-
-        if args.pareto_volumes:
-            from railcosim.optimize.ga import run_pareto
-
-            volumes = [float(v) for v in args.pareto_volumes.split(",")]
-            bar.total = config.generations * len(volumes)
-            result = run_pareto(config, volumes, args.out, evaluator, resume=args.resume)
-            for p in result["front"]:
-                print(f"  V {p['volume_l']:6.1f} L   Wz {p['wz']:.3f}   ({p['diameter_mm']:.1f} mm, "
-                      f"{p['length_cm'] / 100:.2f} m)")
-            print(f"wrote {Path(args.out) / 'pareto.json'}")
-            return 0
-        summary = run_ga(config, args.out, evaluator, resume=args.resume, progress=progress)
-    plot_ga(summary, Path(args.out) / "ga_progress.png")
-    best = decode(summary["best_genome"])
-    print(f"best: {summary['best_genome']} = {best.label()}: Wz {summary['best_wz']:.3f}; "
+                      max_length_cm=None if args.max_pipe_length is None else args.max_pipe_length * 100)
+    volumes = [float(v) for v in args.pareto_volumes.split(",")] if args.pareto_volumes else None
+    run = optimize(args.scenario, args.out, config, overrides=list(args.set or []), workers=args.workers,
+                   scheduler=args.scheduler, resume=args.resume, pareto_volumes=volumes, progress=not args.quiet)
+    if volumes:
+        for p in run.summary["front"]:
+            print(f"  V {p['volume_l']:6.1f} L   Wz {p['wz']:.3f}   ({p['diameter_mm']:.1f} mm, "
+                  f"{p['length_cm'] / 100:.2f} m)")
+        print(f"wrote {Path(args.out) / 'pareto.json'}")
+        return 0
+    summary = run.summary
+    print(f"best: {summary['best_genome']} = {run.best.label()}: Wz {summary['best_wz']:.3f}; "
           f"{summary['simulations_run']} simulations for {summary['fitness_requests']} fitness requests")
     if args.export:
-        fmu = build_unit("AirSpring", Path(args.export).parent, start_values=best.start_values(),
-                         fmu_name=Path(args.export).name)
-        print(f"exported the tuned air spring to {fmu}")
+        print(f"exported the tuned air spring to {run.export(args.export)}")
     print(f"wrote {Path(args.out) / 'summary.json'}")
     return 0
 
@@ -363,11 +334,10 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from railcosim.measure.compare import compare_scenario
-    from railcosim.scenario.files import load_scenario
+    from railcosim.api import compare, load_scenario
 
-    scenario = load_scenario(args.scenario, args.set)
-    summary = compare_scenario(scenario, args.measurements, args.out, show_progress=not args.quiet)
+    scenario = load_scenario(args.scenario, set=args.set or [])
+    summary = compare(scenario, args.measurements, args.out, progress=not args.quiet).summary
     before = summary.get("before")
     line = f"overall error {summary['overall_error_db']:.2f} dB (rms band level error)"
     if before:
@@ -389,14 +359,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagnose(args: argparse.Namespace) -> int:
-    from railcosim.measure.diagnose import diagnose_scenario
-    from railcosim.scenario.files import load_scenario
+    from railcosim.api import diagnose, load_scenario
 
-    scenario = load_scenario(args.scenario, args.set)
-    candidates = args.effects.split(",") if args.effects else None
-    summary = diagnose_scenario(scenario, args.measurements, args.out, workers=args.workers,
-                                candidates=candidates, show_progress=not args.quiet,
-                                recalibration=not args.nominal, scheduler=args.scheduler)
+    scenario = load_scenario(args.scenario, set=args.set or [])
+    summary = diagnose(scenario, args.measurements, args.out, effects=args.effects.split(",") if args.effects else None,
+                       workers=args.workers, recalibrate=not args.nominal, scheduler=args.scheduler,
+                       progress=not args.quiet).summary
     print(summary["verdict"])
     rec = summary["recalibration"]
     if rec:
@@ -460,7 +428,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="run the car along a track and report ride comfort",
                        description="Co-simulate the DMU trailer car of a scenario: time series, Sperling index along "
                                    "the route, PSDs, report.html and summary.json.")
-    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml, or an SSP 1.0 "
+    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml (or a shipped one by name: "
+                                               "straight-80kmh), or an SSP 1.0 "
                                                "package (.ssp: written by export-ssp, or by another tool)")
     p.add_argument("--out", type=Path, default=Path("out/simulate"), help="output folder (default: out/simulate)")
     _force_flag(p)
@@ -481,7 +450,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "plot per mode, the finite-difference step study and the impulse check: the "
                                    "nonlinear car released along each carbody mode, its ringing fitted "
                                    "(docs/verification.md).")
-    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml (its car and speed; "
+    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml (or a shipped one by name: "
+                                               "straight-80kmh) (its car and speed; "
                                                "not its track)")
     p.add_argument("--out", type=Path, default=Path("out/modes"), help="output folder (default: out/modes)")
     _force_flag(p)
@@ -502,7 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the car at each speed and report the least-damped modes (a root locus) and the "
                                    "linear critical speed, where a damping ratio first crosses zero "
                                    "(docs/verification.md compares the two).")
-    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml (its car; its track "
+    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml (or a shipped one by name: "
+                                               "straight-80kmh) (its car; its track "
                                                "and speed are replaced by the ramp's)")
     p.add_argument("--out", type=Path, default=Path("out/stability"), help="output folder (default: out/stability)")
     _force_flag(p)
@@ -522,7 +493,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "connectors with units, connections, parameter bindings, the run's settings) and "
                                    "the units and the track under resources/; validated against the SSP 1.0 "
                                    "schemas. 'railcosim simulate OUT.ssp' runs it.")
-    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml")
+    p.add_argument("scenario", type=Path, help="scenario file, e.g. scenarios/straight-80kmh.toml (or a shipped one by name: "
+                                               "straight-80kmh)")
     p.add_argument("out", type=Path, help="the package to write, e.g. out/car.ssp")
     _air_suspension_flags(p)
     _scenario_flags(p, quiet=False)

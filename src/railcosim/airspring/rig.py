@@ -20,7 +20,8 @@ import numpy as np
 
 from railcosim.fmi.units import Unit
 
-__all__ = ["RigSettings", "RigCurve", "frequency_response", "default_frequencies", "DIRECTIONS"]
+__all__ = ["RigSettings", "RigCurve", "RigRun", "frequency_response", "default_frequencies", "rig_scenario",
+           "run_rig_scenario", "DIRECTIONS"]
 
 # direction -> (displacement input, velocity input, force output). The rig moves the bag top by r_rel = -q: q is
 # then the compression (vertical) or the displacement against which f pushes back (horizontal), so that K = F1/q1
@@ -278,21 +279,50 @@ def compare_reference(curves: list[RigCurve], reference: list[dict]) -> list[dic
 
 
 def run_rig_scenario(scenario, out_dir: str | Path, fmu: str | Path | None = None, show_progress: bool = True) -> dict:
-    """Run every configuration and direction of a rig scenario; write ``rig.csv``, one PNG per direction and
-    ``summary.json``, all of it in place of the folder's previous result when complete. Returns the summary."""
+    """Run every configuration and direction of a rig scenario and write its results (`rig_scenario` with a folder).
+    Returns the summary."""
+    return rig_scenario(scenario, out_dir, fmu=fmu, show_progress=show_progress).summary
+
+
+@dataclass
+class RigRun:
+    """The rig's results: one `RigCurve` per configuration and direction (arrays over frequency: |K| in N/m, the
+    loss angle in degrees, the hysteresis loops), the summary (what summary.json holds) and `save`."""
+
+    curves: list[RigCurve]
+    summary: dict
+    _scenario: object = field(repr=False)
+    _job: RigJob = field(repr=False)
+    _fmu: Path = field(repr=False)
+    _started: float = field(repr=False)
+
+    def save(self, out_dir: str | Path) -> dict:
+        """Write ``rig.csv``, one PNG per direction and ``summary.json`` into *out_dir*, in place of its previous
+        result when complete, as ``railcosim rig`` does. Returns the summary."""
+        from railcosim.common.results import ResultFolder
+
+        with ResultFolder(Path(out_dir), quiet=True) as folder:
+            self.summary = _write_rig(self._scenario, self._job, self._fmu, self.curves, folder, self._started)
+        return self.summary
+
+
+def rig_scenario(scenario, out_dir: str | Path | None = None, *, fmu: str | Path | None = None,
+                 show_progress: bool = False) -> RigRun:
+    """Run every configuration and direction of a rig scenario (*fmu*: another AirSpring unit than the built
+    one); with *out_dir*, write the results there as `RigRun.save` does."""
     import sys
     import time
 
     from tqdm import tqdm
 
     from railcosim.fmi.build import ensure_unit
-    from railcosim.common.results import ResultFolder, recover
+    from railcosim.common.results import recover
 
     started = time.perf_counter()
-    final = Path(out_dir)
     job = rig_job(scenario)
-    for note in recover(final):  # a rig run into this folder killed before: say what was found
-        print(f"railcosim: {note}", file=sys.stderr)
+    if out_dir is not None:
+        for note in recover(Path(out_dir)):  # a rig run into this folder killed before: say what was found
+            print(f"railcosim: {note}", file=sys.stderr)
     fmu = Path(fmu) if fmu else ensure_unit("AirSpring")
     total = sum(len(s.frequencies) for s in job.settings) * len(job.configurations)
     curves: list[RigCurve] = []
@@ -300,14 +330,15 @@ def run_rig_scenario(scenario, out_dir: str | Path, fmu: str | Path | None = Non
         for settings in job.settings:
             for label, params in job.configurations:
                 curves.append(frequency_response(fmu, params, settings, label=label, progress=bar.update))
-    with ResultFolder(final, quiet=True) as out_dir:  # replaces the folder's previous result when complete
-        return _write_rig(scenario, job, fmu, curves, out_dir, started)
+    run = RigRun(curves, _rig_summary(scenario, job, fmu, curves, started, plots=[]), scenario, job, fmu, started)
+    if out_dir is not None:
+        run.save(out_dir)
+    return run
 
 
 def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, started: float) -> dict:
     import csv
     import io
-    import time
 
     from railcosim.common.plots import plot_loops, plot_rig
     from railcosim.common.results import write_json, write_text
@@ -322,7 +353,7 @@ def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, st
                              f"{k / 1e3:.6g}", f"{phi:.6g}"])
     write_text(out_dir / "rig.csv", table.getvalue())
     reference = compare_reference(curves, job.reference)
-    title = job.configurations[0][0] if len(job.configurations) == 1 else scenario.get("title", scenario.path.stem)
+    title = _title(scenario, job)
     plots = []
     for settings in job.settings:
         these = [c for c in curves if c.settings is settings]
@@ -330,6 +361,18 @@ def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, st
         plots.append(plot_rig(these, out_dir / f"rig_{settings.direction}.png", title, refs).name)
         plots.append(plot_loops(these, job.loop_frequency, out_dir / f"rig_{settings.direction}_loop.png",
                                 title).name)
+    summary = _rig_summary(scenario, job, fmu, curves, started, plots)
+    write_json(out_dir / "summary.json", summary)
+    return summary
+
+
+def _title(scenario, job: RigJob) -> str:
+    return job.configurations[0][0] if len(job.configurations) == 1 else scenario.get("title", scenario.path.stem)
+
+
+def _rig_summary(scenario, job: RigJob, fmu: Path, curves: list, started: float, plots: list[str]) -> dict:
+    import time
+
     configurations = []
     for c in curves:
         calc = calculated_parameters(fmu, c.parameters)
@@ -340,12 +383,10 @@ def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, st
             "stiffness_n_per_mm": {"min_frequency": float(c.stiffness[0] / 1e3),
                                    "max_frequency": float(c.stiffness[-1] / 1e3)},
         })
-    summary = {
-        "scenario": str(scenario.path), "title": title, "unit": str(fmu),
+    return {
+        "scenario": str(scenario.path), "title": _title(scenario, job), "unit": str(fmu),
         "amplitude_mm": job.settings[0].amplitude * 1e3,
         "frequencies_hz": list(map(float, job.settings[0].frequencies)),
-        "configurations": configurations, "reference": reference,
-        "files": ["rig.csv", *plots], "wall_s": time.perf_counter() - started,
+        "configurations": configurations, "reference": compare_reference(curves, job.reference),
+        "files": ["rig.csv", *plots] if plots else [], "wall_s": time.perf_counter() - started,
     }
-    write_json(out_dir / "summary.json", summary)
-    return summary

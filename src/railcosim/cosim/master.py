@@ -74,6 +74,12 @@ class Connection:
         return _split(self.source), _split(self.target)
 
 
+def _unit_of(variable) -> str:
+    """A variable's unit as its modelDescription gives it (its own, else its declared type's); "1" without one."""
+    declared = getattr(variable, "declaredType", None)
+    return getattr(variable, "unit", None) or getattr(declared, "unit", None) or "1"
+
+
 def _split(ref: str) -> tuple[str, str]:
     instance, sep, variable = ref.partition(".")
     if not sep or not instance or not variable:
@@ -101,6 +107,7 @@ class Result:
     unit_models: dict[str, str] | None = None  # each instance's unit (its model name)
     loop_s: float | None = None  # of wall_s, the stepping loop alone (C kernel or monolithic engine)
     stopped: str | None = None   # why the run ended before its stop time, when a unit asked to end it
+    units: dict[str, str] = field(default_factory=dict)  # each recorded variable's unit, from its modelDescription
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.values[name]
@@ -351,11 +358,13 @@ class Master:
 
     def _plan_record(self, units: dict[str, Unit]):
         rec, discrete = [], []
+        self.record_units = {}
         for ref in self.record_names:
             inst, var = _split(ref)
             if inst not in units:
                 raise ValueError(f"record '{ref}': no instance '{inst}'")
             v = units[inst].variable(var)
+            self.record_units[ref] = _unit_of(v)
             if v.type in DISCRETE:
                 discrete.append((inst, v.type, v.valueReference, len(rec) + len(discrete)))
                 continue
@@ -611,7 +620,7 @@ class Master:
                       values={n: self._rec[:rows, j].copy() for j, n in enumerate(self.record_names)},
                       wall_s=_time.perf_counter() - started, steps=steps, unit_s=sum(by.values()) if by else None,
                       unit_s_by_instance=by, unit_models=getattr(self, "unit_models", None),
-                      loop_s=getattr(self, "loop_seconds", None))
+                      loop_s=getattr(self, "loop_seconds", None), units=dict(getattr(self, "record_units", {})))
 
     def _free(self) -> None:
         for s in self.slots:

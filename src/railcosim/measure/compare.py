@@ -30,9 +30,9 @@ import numpy as np
 from railcosim.measure.spectra import record_psd, segment_length
 from railcosim.scenario.files import Scenario
 
-__all__ = ["BAND_CENTRES", "ModelRun", "Comparison", "sensor_refs", "simulate_channels", "align", "band_powers",
-           "band_widths", "noise_floor", "band_errors", "channel_metrics", "compare_measurement", "overall_error", "compare_scenario",
-           "EPS_DB", "CLIP_DB"]
+__all__ = ["BAND_CENTRES", "ModelRun", "Comparison", "ComparisonRun", "sensor_refs", "simulate_channels", "align",
+           "band_powers", "band_widths", "noise_floor", "band_errors", "channel_metrics", "compare_measurement",
+           "overall_error", "compare_scenario", "compare_records", "EPS_DB", "CLIP_DB"]
 
 BAND_CENTRES = 10.0 ** (np.arange(-3, 19) / 10.0)   # Hz: 0.5 to 63 Hz, one-third octaves
 CLIP_DB = 30.0                                       # band errors beyond this say only "far off"
@@ -393,13 +393,47 @@ def run_comparisons(scenario: Scenario, sensor_map, measurements, offsets: list[
 
 def compare_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str | Path,
                      show_progress: bool = True) -> dict:
-    """``railcosim compare``: the scenario against the records at *paths*; when the scenario adds effects, the
-    model without them is compared too, side by side ("before" and "after")."""
-    from railcosim.common.results import ResultFolder, recover, write_json
+    """``railcosim compare``: `compare_records` with a folder; returns the summary."""
+    return compare_records(scenario, paths, out_dir, show_progress=show_progress).summary
 
-    out_dir = Path(out_dir)
-    for note in recover(out_dir):
-        print(f"railcosim: {note}", file=sys.stderr)
+
+@dataclass
+class ComparisonRun:
+    """The model against records: one `Comparison` per record (the aligned measured and simulated series, the
+    metrics per channel and band), the same without the scenario's effects (``before``, when it adds some), the
+    summary (what summary.json holds) and `save`."""
+
+    comparisons: list[Comparison]
+    before: list[Comparison] | None
+    summary: dict
+    _modes: list = field(repr=False, default_factory=list)
+    _sensor_map: object = field(repr=False, default=None)
+
+    def save(self, out_dir: str | Path) -> dict:
+        """Write ``report.html`` (PSD overlays, the error map, the Wz routes) and ``summary.json`` into *out_dir*,
+        in place of its previous result when complete, as ``railcosim compare`` does. Returns the summary."""
+        from railcosim.common.results import ResultFolder, write_json
+        from railcosim.measure.report import write_report
+
+        summary = dict(self.summary)
+        with ResultFolder(Path(out_dir), quiet=True) as folder:
+            summary["files"] = write_report(folder, summary, self.comparisons, self.before, modes=self._modes,
+                                            sensor_map=self._sensor_map)
+            write_json(folder / "summary.json", summary)
+        self.summary = summary
+        return summary
+
+
+def compare_records(scenario: Scenario, paths: list[str | Path], out_dir: str | Path | None = None, *,
+                    show_progress: bool = False) -> ComparisonRun:
+    """The scenario against the records at *paths* (CSV or MDF4, read with the scenario's sensor map); when the
+    scenario adds effects, the model without them is compared too, side by side ("before" and "after"). With
+    *out_dir*, the report is written there as `ComparisonRun.save` does."""
+    from railcosim.common.results import recover
+
+    if out_dir is not None:
+        for note in recover(Path(out_dir)):
+            print(f"railcosim: {note}", file=sys.stderr)
     sensor_map, measurements = load_measurements(scenario, paths)
     after = run_comparisons(scenario, sensor_map, measurements, show_progress=show_progress)
     before = None
@@ -416,12 +450,10 @@ def compare_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str |
         summary["before"] = comparison_summary(scenario, before, brief=True)
         summary["effects"] = scenario.base_data["effects"]
         summary["error_ratio"] = summary["overall_error_db"] / summary["before"]["overall_error_db"]
-    with ResultFolder(out_dir, quiet=True) as folder:
-        from railcosim.measure.report import write_report
-
-        summary["files"] = write_report(folder, summary, after, before, modes=modes, sensor_map=sensor_map)
-        write_json(folder / "summary.json", summary)
-    return summary
+    run = ComparisonRun(after, before, summary, modes, sensor_map)
+    if out_dir is not None:
+        run.save(out_dir)
+    return run
 
 
 def comparison_summary(scenario: Scenario, comparisons: list[Comparison], brief: bool = False, sensor_map=None,

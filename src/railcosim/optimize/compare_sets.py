@@ -7,7 +7,6 @@ vertical acceleration (Fig. 35), Wz along the route (Fig. 36), the loss angle fr
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,10 +44,10 @@ PAPER_SETS = (AirSet("normal (Table 10, 1)", 40, 2.2, 40), AirSet("engineering",
 
 
 def _series(path: Path, names: list[str]) -> dict[str, np.ndarray]:
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    cols = {n: rows[0].index(n) for n in names}
-    return {n: np.array([float(r[k]) for r in rows[1:]]) for n, k in cols.items()}
+    from railcosim.vehicle.simulate import read_timeseries
+
+    series, _ = read_timeseries(path)
+    return {n: series[n] for n in names}
 
 
 def compare_sets(scenario_path: str | Path, out_dir: str | Path, sets=PAPER_SETS, overrides: list[str] | None = None,

@@ -23,7 +23,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["ScenarioError", "Scenario", "load_scenario", "apply_override", "parse_value", "shipped_scenarios"]
+__all__ = ["ScenarioError", "Scenario", "load_scenario", "apply_override", "parse_value", "set_value",
+           "shipped_scenarios"]
 
 # The sections a scenario may have, with the keys each takes (None: any key, checked by whoever reads it).
 SCHEMA: dict[str, dict[str, type | tuple | None] | type] = {
@@ -87,8 +88,8 @@ class Scenario:
     def where(self, dotted: str) -> str:
         """``file:line`` of a key, for messages: the file it came from (a base it extends), or --set."""
         origin = self.origins.get(dotted) or self.origins.get(dotted.split(".")[0]) or (self.path, self.text)
-        if origin == "--set":
-            return "--set"
+        if isinstance(origin, str):  # --set, or a value given in Python
+            return origin
         path, text = origin
         line = _line_of(text, dotted)
         return f"{path}:{line}" if line else str(path)
@@ -184,10 +185,12 @@ def scenario_file(scenario: "Scenario", dotted: str, base: Path, name: str) -> P
     raise scenario.error(dotted, f"file not found: {path}")
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None, _chain: tuple[Path, ...] = ()) -> Scenario:
+def load_scenario(path: str | Path, overrides: list[str] | None = None, values: dict | None = None,
+                  _chain: tuple[Path, ...] = ()) -> Scenario:
     """Load a scenario file, merged over the file it ``extends``, with ``KEY=VALUE`` overrides applied last. A bare
     name that is no file here (``straight-80kmh`` or ``straight-80kmh.toml``) is one of the scenarios the package
-    ships (``shipped_scenarios``)."""
+    ships (``shipped_scenarios``). *values*: tables of values set after the overrides, as Python objects
+    (``{"simulation": {"duration_s": 10.0}}``), checked as the file's are."""
     path = Path(path)
     if not _chain and not path.is_file() and path.name == str(path):
         path = _shipped(path.name) or path
@@ -230,6 +233,8 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, _chain: 
         scenario.origins = {dotted: (path, text) for dotted in _dotted_keys(data)}
     for item in overrides or []:
         apply_override(scenario, item)
+    for parts, value in _leaves(values or {}):
+        set_value(scenario, parts, value, "load_scenario()")
     if not _chain and scenario.get("effects"):
         scenario.base_data = copy.deepcopy(scenario.data)
         apply_effects(scenario)
@@ -250,6 +255,18 @@ def _shipped(name: str) -> Path | None:
         if (scenarios_dir() / candidate).is_file():
             return scenarios_dir() / candidate
     return None
+
+
+def _leaves(values: dict, prefix: tuple[str, ...] = ()) -> list[tuple[list[str], Any]]:
+    """(key parts, value) of every value in nested tables; a table under a key that holds values a table (a unit's
+    parameters) is walked too, so ``{"air_spring": {"pipeLength": 3.0}}`` sets one key, not the whole table."""
+    out = []
+    for k, v in values.items():
+        if isinstance(v, dict) and v:
+            out += _leaves(v, (*prefix, str(k)))
+        else:
+            out.append(([*prefix, str(k)], v))
+    return out
 
 
 def _dotted_keys(data: dict, prefix: str = "") -> list[str]:
@@ -290,21 +307,28 @@ def apply_override(scenario: Scenario, item: str) -> None:
     if "=" not in item:
         raise ScenarioError(f"--set {item!r}: expected KEY=VALUE, e.g. air_spring.reservoirVolume=0.08")
     key, _, raw = item.partition("=")
-    key = key.strip()
-    parts = _key_path(key, item)
+    shown = item if len(item) < 120 else f"{item[:60]}... ({len(item)} characters)"
+    set_value(scenario, _key_path(key.strip(), item), parse_value(raw.strip()), "--set", f"--set {shown}")
+
+
+def set_value(scenario: Scenario, parts: list[str], value: Any, origin: str = "--set",
+              label: str | None = None) -> None:
+    """Set the value at the key *parts* (``["simulation", "duration_s"]``), with the same checks as the file's;
+    *origin* is what messages name as where it came from (``--set``, or ``load_scenario()`` for a value given in
+    Python), *label* how an out-of-schema error names the setting (default: ``ORIGIN KEY``)."""
     key = ".".join(parts)
+    label = label or f"{origin} {key}"
     node = scenario.data
     for part in parts[:-1]:
         node = node.setdefault(part, {})
         if not isinstance(node, dict):
-            raise ScenarioError(f"--set {key}: '{part}' is a value, not a table")
-    node[parts[-1]] = parse_value(raw.strip())
-    scenario.origins[key] = "--set"
+            raise ScenarioError(f"{origin} {key}: '{part}' is a value, not a table")
+    node[parts[-1]] = value
+    scenario.origins[key] = origin
     try:
         _check_schema(scenario, scenario.data, SCHEMA)
     except ScenarioError as e:
-        shown = item if len(item) < 120 else f"{item[:60]}... ({len(item)} characters)"
-        raise ScenarioError(f"--set {shown}: {str(e).split(': ', 1)[-1]}") from None
+        raise ScenarioError(f"{label}: {str(e).split(': ', 1)[-1]}") from None
 
 
 def check_unit_parameter(scenario: Scenario, where: str, unit: str, name: str, value: Any) -> Any:

@@ -16,6 +16,7 @@ import html
 import io
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,8 @@ from railcosim.scenario.files import Scenario, scenario_file
 from railcosim.vehicle.car import SENSORS, WHEELSETS, vehicle_system
 from railcosim.vehicle.settings import FLOOR, SimulationSettings, _finite, check_memory, settings_of
 
-__all__ = ["track_of", "run_scenario", "run_vehicle"]
+__all__ = ["track_of", "run_scenario", "run_vehicle", "simulate_scenario", "simulate_vehicle", "Simulation",
+           "timeseries_csv", "read_timeseries"]
 
 def track_of(scenario: Scenario, length_m: float):
     """The track irregularities of the scenario: a measured file, or a synthetic realisation of a named spectrum
@@ -111,10 +113,19 @@ def _check_track(scenario: Scenario, t: dict) -> float:
 def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = True,
                  monolithic_substeps: int | None = None, fmus: dict[str, Path] | None = None,
                  artifacts: bool = True, command_started: float | None = None) -> dict:
-    """Run the scenario's car and write its results; with *monolithic_substeps*, the monolithic reference (one RK4
-    over all units' states, that many steps per macro step) instead of the co-simulation. *fmus* replaces units by
-    name (e.g. a rebuilt ``AirSpring``). Without *artifacts* only ``summary.json`` is written (no time series,
-    plots or report: what a GA evaluation needs). *command_started*: as for `run_vehicle`."""
+    """Run the scenario's car and write its results; returns the summary. As `simulate_scenario` with a folder."""
+    return simulate_scenario(scenario, out_dir, show_progress=show_progress, monolithic_substeps=monolithic_substeps,
+                             fmus=fmus, artifacts=artifacts, command_started=command_started).summary
+
+
+def simulate_scenario(scenario: Scenario, out_dir: str | Path | None = None, *, show_progress: bool = False,
+                      monolithic_substeps: int | None = None, fmus: dict[str, Path] | None = None,
+                      artifacts: bool = True, command_started: float | None = None) -> "Simulation":
+    """Run the scenario's car: its time series in memory, and with *out_dir* its results written there (as
+    ``railcosim simulate`` writes them). With *monolithic_substeps*, the monolithic reference (one RK4 over all
+    units' states, that many steps per macro step) instead of the co-simulation. *fmus* replaces units by name (e.g.
+    a rebuilt ``AirSpring``). Without *artifacts* only ``summary.json`` is written (no time series, plots or report:
+    what a GA evaluation needs). *command_started*: as for `simulate_vehicle`."""
     started = time.perf_counter()
     s = settings_of(scenario)
     speed = s.speed_kmh / 3.6
@@ -129,25 +140,107 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, show_progress: bool = 
     phases["vehicle_s"] = time.perf_counter() - started - phases["track_s"]
     about = {"scenario": str(scenario.path), "title": scenario.get("title", scenario.path.stem),
              "air_spring": dict(scenario.get("air_spring") or {}), "effects": dict(scenario.get("effects") or {})}
-    return run_vehicle(vehicle, s, about, out_dir, show_progress, monolithic_substeps, artifacts, started,
-                       command_started, phases)
+    return simulate_vehicle(vehicle, s, about, out_dir, show_progress=show_progress,
+                            monolithic_substeps=monolithic_substeps, artifacts=artifacts, started=started,
+                            command_started=command_started, phases=phases)
 
 
 def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path, show_progress: bool = True,
                 monolithic_substeps: int | None = None, artifacts: bool = True, started: float | None = None,
                 command_started: float | None = None, phases: dict | None = None) -> dict:
-    """Run an assembled car (from a scenario, or from an SSP package) and write its results as ``run_scenario``
-    does; *about* gives the summary's ``scenario``, ``title`` and ``air_spring``; *command_started*
-    (``time.perf_counter()``) is when the command began, for its end-to-end time; *phases*: the seconds of what
-    came before (the summary's ``phases_s``)."""
+    """Run an assembled car and write its results; returns the summary. As `simulate_vehicle` with a folder."""
+    return simulate_vehicle(vehicle, s, about, out_dir, show_progress=show_progress,
+                            monolithic_substeps=monolithic_substeps, artifacts=artifacts, started=started,
+                            command_started=command_started, phases=phases).summary
+
+
+@dataclass
+class Simulation:
+    """A run of the car: its time series as numpy arrays (``series``, SI units, the units of each in ``units``), the
+    comfort and safety figures (``summary``, what summary.json holds), and `save` for the files the command
+    writes."""
+
+    series: dict[str, np.ndarray]
+    units: dict[str, str]
+    summary: dict
+    settings: SimulationSettings
+    _about: dict = field(repr=False)
+    _result: object = field(repr=False)
+    _vehicle: object = field(repr=False)
+    _timing: tuple = field(repr=False)
+    _monolithic_substeps: int | None = field(repr=False)
+    _started: float = field(repr=False)
+    _phases: dict = field(repr=False)
+    failure: SimulationError | None = None
+
+    @property
+    def time(self) -> np.ndarray:
+        """s, from 0: every output interval."""
+        return self.series["time_s"]
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self.series)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.series[name]
+
+    def to_dataframe(self):
+        """The time series as a pandas DataFrame (pandas is not a dependency: install it for this); the units are in
+        ``DataFrame.attrs["units"]``."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("to_dataframe needs pandas: pip install pandas (the arrays are in .series)") from None
+        frame = pd.DataFrame(self.series)
+        frame.attrs["units"] = dict(self.units)
+        return frame
+
+    def save(self, out_dir: str | Path) -> dict:
+        """Write the run's results into *out_dir*, complete or not at all, as ``railcosim simulate`` does:
+        ``timeseries.csv``, the plots, ``report.html`` and, last, ``summary.json``. Returns the summary."""
+        self.summary = self._write(Path(out_dir), artifacts=True, command_started=None)
+        return self.summary
+
+    def _write(self, out_dir: Path, artifacts: bool, command_started: float | None) -> dict:
+        s, result, phases = self.settings, self._result, dict(self._phases)
+        # everything goes to out_dir.partial and replaces out_dir when complete (results.ResultFolder)
+        results = ResultFolder(out_dir, quiet=True)
+        with results as folder:
+            if artifacts or self.failure is not None:
+                written = time.perf_counter()
+                write_text(folder / "timeseries.csv", timeseries_csv(self.series, self.units))
+                phases["timeseries_csv_s"] = time.perf_counter() - written
+            if self.failure is not None:  # a complete report of the failed run: where it stopped, and why
+                # the safety figures up to the failure too: a run that diverges has often climbed a flange first
+                safe = _safety(result, self._vehicle, s) if result.time.size > 1 else None
+                write_json(folder / "failure.json", {"error": str(self.failure),
+                                                     "simulated_s": float(result.time[-1]), "safety": safe})
+                results.commit()
+                if artifacts:
+                    _print_warnings(safe)
+                raise self.failure
+            return _finish(self._about, s, result, self._vehicle, folder, artifacts, self._monolithic_substeps,
+                           self._started, self._timing, command_started, phases)
+
+
+def simulate_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path | None = None, *,
+                     show_progress: bool = False, monolithic_substeps: int | None = None, artifacts: bool = True,
+                     started: float | None = None, command_started: float | None = None,
+                     phases: dict | None = None) -> Simulation:
+    """Run an assembled car (from a scenario, or from an SSP package); with *out_dir*, write its results as
+    ``simulate_scenario`` does. *about* gives the summary's ``scenario``, ``title`` and ``air_spring``;
+    *command_started* (``time.perf_counter()``) is when the command began, for its end-to-end time; *phases*: the
+    seconds of what came before (the summary's ``phases_s``). A unit's failure raises SimulationError (its
+    ``result``: what was recorded), after writing what was recorded and ``failure.json`` into *out_dir*."""
     from tqdm import tqdm
 
     tqdm.monitor_interval = 0  # no monitor thread: the figures are drawn in a forked child only without threads
     started = time.perf_counter() if started is None else started
     phases = dict(phases or {})
-    out_dir = Path(out_dir)
-    for note in recover(out_dir):  # a run into out_dir killed before: say what was found
-        print(f"railcosim: {note}", file=sys.stderr)
+    if out_dir is not None:
+        for note in recover(Path(out_dir)):  # a run into out_dir killed before: say what was found
+            print(f"railcosim: {note}", file=sys.stderr)
     engine = None
     if monolithic_substeps:
         from railcosim.cosim.monolithic import Monolithic
@@ -177,28 +270,23 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
         for instance, seconds in result.unit_s_by_instance.items():
             name = (result.unit_models or {}).get(instance, instance)
             by_unit[name] = by_unit.get(name, 0.0) + seconds
-    series = {"time_s": result.time, **result.values, **safety.ratio_series(result.values)}
-    # everything goes to out_dir.partial and replaces out_dir when complete (results.ResultFolder)
-    results = ResultFolder(out_dir, quiet=True)
-    with results as folder:
-        if artifacts or failure is not None:
-            written = time.perf_counter()
-            write_text(folder / "timeseries.csv", _csv(series))
-            phases["timeseries_csv_s"] = time.perf_counter() - written
-        if failure is not None:  # a complete report of the failed run: where it stopped, and why
-            # the safety figures up to the failure too: a run that diverges has often climbed a flange first
-            safe = _safety(result, vehicle, s) if result.time.size > 1 else None
-            write_json(folder / "failure.json", {"error": str(failure), "simulated_s": float(result.time[-1]),
-                                                 "safety": safe})
-            results.commit()
-            if artifacts:
-                _print_warnings(safe)
-            raise failure
-        return _finish(about, s, result, vehicle, folder, artifacts, monolithic_substeps, started,
-                       (loop_s, unit_s, stepping_s, by_unit), command_started, phases)
+    ratios = safety.ratio_series(result.values)
+    series = {"time_s": result.time, **result.values, **ratios}
+    units = {"time_s": "s", **{n: result.units.get(n, "1") for n in result.values}, **{n: "1" for n in ratios}}
+    simulation = Simulation(series, units, {}, s, about, result, vehicle, (loop_s, unit_s, stepping_s, by_unit),
+                            monolithic_substeps, started, phases, failure)
+    if out_dir is not None:
+        simulation.summary = simulation._write(Path(out_dir), artifacts, command_started)
+    elif failure is not None:
+        raise failure
+    else:
+        simulation.summary = _finish(about, s, result, vehicle, None, False, monolithic_substeps, started,
+                                     simulation._timing, command_started, dict(phases))
+        _print_warnings(simulation.summary.get("safety"))
+    return simulation
 
 
-def _finish(about, s, result, vehicle, out_dir: Path, artifacts: bool, monolithic_substeps, started: float,
+def _finish(about, s, result, vehicle, out_dir: Path | None, artifacts: bool, monolithic_substeps, started: float,
             times: tuple, command_started: float | None, phases: dict) -> dict:
     loop_s, unit_s, stepping_s, by_unit = times
     summary = _evaluate(about, s, result, vehicle, out_dir, artifacts, phases)
@@ -220,7 +308,8 @@ def _finish(about, s, result, vehicle, out_dir: Path, artifacts: bool, monolithi
     # the call's wall time)
     summary["end_to_end_s"] = time.perf_counter() - (command_started or started)
     summary["realtime_factor_end_to_end"] = s.duration_s / summary["end_to_end_s"]
-    write_json(out_dir / "summary.json", summary)
+    if out_dir is not None:
+        write_json(out_dir / "summary.json", summary)
     if artifacts:  # a run of the car for its results (not a GA evaluation): say where it left the physical range
         _print_warnings(summary.get("safety"))
     return summary
@@ -232,13 +321,13 @@ def _print_warnings(block: dict | None) -> None:
         print(f"railcosim: warning: {text}", file=sys.stderr)
 
 
-def _csv(series: dict[str, np.ndarray]) -> str:
-    """The time series as CSV, a column per entry, each value to 9 significant digits (a row formatted by one
-    '%' of the whole row: twice as fast as a value at a time; the rows taken as Python floats a block at a time,
-    not all at once)."""
+def timeseries_csv(series: dict[str, np.ndarray], units: dict[str, str]) -> str:
+    """The time series as CSV: a header of ``name [unit]`` (the form `railcosim.measure.records` reads), a column
+    per entry, each value to 9 significant digits (a row formatted by one '%' of the whole row: twice as fast as a
+    value at a time; the rows taken as Python floats a block at a time, not all at once)."""
     out = io.StringIO()
     names = list(series)
-    csv.writer(out, lineterminator="\n").writerow(names)
+    csv.writer(out, lineterminator="\n").writerow([f"{n} [{units.get(n) or '1'}]" for n in names])
     row = ",".join(["%.9g"] * len(names))
     table = np.column_stack([np.asarray(series[n], dtype=float) for n in names]) if names else np.empty((0, 0))
     for start in range(0, table.shape[0], 4096):
@@ -246,6 +335,22 @@ def _csv(series: dict[str, np.ndarray]) -> str:
             out.write(row % tuple(r))
             out.write("\n")
     return out.getvalue()
+
+
+def read_timeseries(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+    """A ``timeseries.csv`` as written by `timeseries_csv`: ({column: values}, {column: unit})."""
+    path = Path(path)
+    with open(path, newline="") as f:
+        header = next(csv.reader(f))
+    names, units = [], {}
+    for cell in header:
+        name, bracket, unit = cell.rpartition(" [")
+        if not bracket or not unit.endswith("]"):
+            raise ValueError(f"{path}: column {cell!r} has no unit: expected 'name [unit]' (written by railcosim)")
+        names.append(name)
+        units[name] = unit[:-1]
+    table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {n: table[:, k] for k, n in enumerate(names)}, units
 
 
 def _evaluate(about: dict, s: SimulationSettings, result, vehicle, out_dir: Path, artifacts: bool,

@@ -436,7 +436,7 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, s
 
     from railcosim.cosim.master import Master
     from railcosim.common.results import ResultFolder, recover, write_json, write_text
-    from railcosim.vehicle.simulate import _csv, run_vehicle
+    from railcosim.vehicle.simulate import run_vehicle, timeseries_csv
     from railcosim.vehicle.car import SENSORS, Vehicle, car_record
 
     started = time.perf_counter()
@@ -472,7 +472,8 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, s
         if unrecorded:
             summary["not_recorded"] = unrecorded
         with ResultFolder(out_dir, quiet=True) as folder:  # in place of the folder's previous result when complete
-            write_text(folder / "timeseries.csv", _csv({"time_s": result.time, **result.values}))
+            write_text(folder / "timeseries.csv", timeseries_csv({"time_s": result.time, **result.values},
+                                                                  {"time_s": "s", **result.units}))
             write_json(folder / "summary.json", summary)
         return summary
     finally:

@@ -9,12 +9,12 @@ Frames (SI units throughout; see docs/contact.md for figures and numbers):
   nominal position (0, 0, r0), roll phi about x (positive lifts the left wheel) and yaw psi about z (rad). The
   wheelset frame is ``R = Rz(psi) Rx(phi)`` (yaw, then roll about the yawed x axis); pitch (spin) is irrelevant
   because the wheels are bodies of revolution.
-- Profile frames (`railcosim.vehicle.profiles`): y_p towards the field side, z_p downwards. The left wheel's profile point
-  y_p lies on the axle at y = e_w + y_p with e_w = back-to-back/2 - y_flange_back (0.75 m for S1002, 1360 mm) and
-  has radius r = r0 + z_p(y_p) - z_p(y_rc), y_rc the nominal rolling circle (70 mm from the flange back, y_p = 0
+- Profile frames (`railcosim.vehicle.profiles`): y_p towards the field side, z_p downwards. The left wheel's profile
+  point y_p lies on the axle at y = e_w + y_p with e_w = back-to-back/2 - y_flange_back (0.75 m for S1002, 1360 mm)
+  and has radius r = r0 + z_p(y_p) - z_p(y_rc), y_rc the nominal rolling circle (70 mm from the flange back, y_p = 0
   for S1002). The left rail's profile point y_p lies at track y = e_r + y_p, z = z_top - z_p, with e_r set by the
-  gauge (1435 mm between the gauge points 14 mm below the rail tops) and z_top the highest point of the rail.
-  The right side is the mirror image in y.
+  gauge (1435 mm between the gauge points 14 mm below the rail tops) and z_top the highest point of the rail. The
+  right side is the mirror image in y.
 
 Contact search (`contact_point`): the contact point is the point of the wheel surface with the most negative signed
 normal distance to the rail surface (maximum penetration; minimum distance when not in contact). The rail is

@@ -1,4 +1,5 @@
-"""The numbers docs/contact.md quotes: placement, conicity, flange contact, yaw, the table's and nets' errors and rates."""
+"""The numbers docs/contact.md quotes: placement, conicity, flange contact, yaw, the table's and the nets' errors,
+and the rates."""
 
 from __future__ import annotations
 

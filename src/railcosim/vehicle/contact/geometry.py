@@ -1,4 +1,5 @@
-"""Wheel-rail contact geometry: the track's and the wheelset's dimensions, the profiles placed on them (docs/contact.md)."""
+"""Wheel-rail contact geometry: the track's and the wheelset's dimensions, the profiles placed on them
+(docs/contact.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The contact search of a rigid wheelset on straight track: the point of the wheel surface nearest the rail (docs/contact.md)."""
+"""The contact search of a rigid wheelset on straight track: the point of the wheel surface nearest the rail
+(docs/contact.md)."""
 
 from __future__ import annotations
 
