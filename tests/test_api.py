@@ -136,3 +136,18 @@ def test_a_simulation_is_a_dataframe_where_pandas_is_installed(example):
     frame = run.to_dataframe()
     assert list(frame.columns) == run.columns and frame.attrs["units"]["time_s"] == "s"
     np.testing.assert_array_equal(frame["time_s"].to_numpy(), run.time)
+
+
+def test_the_commands_time_series_reads_as_a_measured_record(command, tmp_path):
+    """timeseries.csv names each column's unit, as the record reader asks: a run of the model reads as a record."""
+    from railcosim.measure.records import UnmappedChannelWarning, read_measurement, sensor_map_of
+
+    scenario = tmp_path / "map.toml"
+    scenario.write_text('[simulation]\nsettle_s = 2.0\n\n[measurement]\ntime = "time_s"\n\n[measurement.channels]\n'
+                        '"carbody.sensor[1].a[3]" = { body = "carbody", position = [9.5, 0.0, -0.8], '
+                        'direction = "z" }\n')
+    with pytest.warns(UnmappedChannelWarning, match="columns not in the sensor map"):  # the model records more
+        record = read_measurement(command / "timeseries.csv", sensor_map_of(railcosim.load_scenario(scenario)))
+    series, units = read_timeseries(command / "timeseries.csv")
+    assert record.units["carbody.sensor[1].a[3]"] == units["carbody.sensor[1].a[3]"] == "m/s2"
+    np.testing.assert_array_equal(record.channels["carbody.sensor[1].a[3]"], series["carbody.sensor[1].a[3]"])
