@@ -6,6 +6,7 @@ measured value. A control case without an effect must claim none."""
 from __future__ import annotations
 
 import json
+import logging
 import math
 from pathlib import Path
 
@@ -203,7 +204,7 @@ from railcosim.measure import diagnose as _diagnose_module  # noqa: E402
 _real_fit = _diagnose_module.fit_candidate
 
 
-def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_path, monkeypatch, capsys):
+def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_path, monkeypatch, caplog):
     from railcosim.measure.diagnose import diagnose_scenario
 
     record = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
@@ -216,9 +217,10 @@ def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_pat
         diagnose_scenario(scenario, [record], out, **kwargs)
     assert not out.exists() and len(list(tmp_path.glob(".diagnosis.refits/*-lateral_buffer.json"))) == 1
     monkeypatch.setattr(_diagnose_module, "fit_candidate", _real_fit)
-    capsys.readouterr()
-    summary = diagnose_scenario(scenario, [record], out, **kwargs)
-    assert "resuming: 1 of 2 refits done before, the recalibration too" in capsys.readouterr().err
+    caplog.clear()
+    with caplog.at_level(logging.INFO, logger="railcosim"):  # a library call: the note goes to the logger
+        summary = diagnose_scenario(scenario, [record], out, **kwargs)
+    assert "resuming: 1 of 2 refits done before, the recalibration too" in caplog.messages
     assert {c["name"] for c in summary["ranking"]} == {"lateral_buffer", "carbody_bending"}
     assert not (tmp_path / ".diagnosis.refits").exists()  # written out: the checkpoint goes
 

@@ -23,8 +23,9 @@ SHORT = ["--set", "simulation.duration_s=7.0", "--set", "simulation.settle_s=2.0
 
 
 def command(out: Path, volume_l: float) -> list[str]:
+    # not --quiet: it hides the notes too (as railcosim -q), and the next run's note is what a test reads
     return [sys.executable, "-m", "railcosim.cli", "simulate", str(scenarios_dir() / "straight-80kmh.toml"),
-            "--out", str(out), "--quiet", *SHORT, "--reservoir-volume", str(volume_l)]
+            "--out", str(out), *SHORT, "--reservoir-volume", str(volume_l)]
 
 
 def assert_complete(out: Path) -> dict:

@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
 from . import __version__
+from railcosim.common.log import command_output
 from railcosim.common.supervise import DEFAULT_CALL_TIMEOUT_S
 
 __all__ = ["main"]
+
+# by name, not __name__: run as ``python -m railcosim.cli`` this module is __main__, outside the package's logger
+log = logging.getLogger("railcosim.cli")
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
@@ -25,7 +30,7 @@ def _scenario_flags(p: argparse.ArgumentParser, quiet: bool = True) -> None:
     """--set KEY=VALUE for any command that reads a scenario, and --quiet where it shows a progress bar."""
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario value by dotted key")
     if quiet:
-        p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--quiet", action="store_true", help="no progress bar and no notes (as railcosim -q)")
 
 
 def _number(kind: type, low: float, high: float = float("inf"), low_included: bool = False):
@@ -438,6 +443,12 @@ def build_parser() -> argparse.ArgumentParser:
                                      "exchangeable FMI 2.0 Co-Simulation units. Every command has --help.")
     parser.add_argument("--version", action="version", version=f"railcosim {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error (for a bug report)")
+    # own dests: a subcommand's --quiet (dest "quiet", default False) would overwrite a shared one
+    chatter = parser.add_mutually_exclusive_group()
+    chatter.add_argument("-v", "--verbose", dest="log_verbose", action="store_true",
+                         help="also the detail (debug messages): which units and kernel are used, and where")
+    chatter.add_argument("-q", "--quiet", dest="log_quiet", action="store_true",
+                         help="warnings and errors only: no notes, no progress bars")
     parser.add_argument("--call-timeout", type=POSITIVE, default=DEFAULT_CALL_TIMEOUT_S, metavar="S",
                         help="stop the run when one call into a unit has not returned after S seconds (default "
                              f"{DEFAULT_CALL_TIMEOUT_S:g})")
@@ -678,15 +689,23 @@ def main(argv: list[str] | None = None, supervise: bool | None = None) -> int:
     if supervise is None:
         supervise = argv is None and os.environ.get("RAILCOSIM_SUPERVISE", "1") != "0"
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["validate"]:
+    lead = 0  # the global -v/-q before the command
+    while lead < len(argv) and argv[lead] in _VERBOSE + _QUIET:
+        lead += 1
+    if argv[lead:lead + 1] == ["validate"]:
         # validate has its own parser (it is also usable alone); hand it the rest untouched
         from railcosim.fmi.validate import main as validate_main
 
-        return validate_main(argv[1:])
+        with command_output(_log_level(any(a in _VERBOSE for a in argv[:lead]),
+                                       any(a in _QUIET for a in argv[:lead]))):
+            return validate_main(argv[lead + 1:])
     debug = "--debug" in argv  # before or after the command
     parser = build_parser()
     args = parser.parse_args([a for a in argv if a != "--debug"])
     args.debug, args.started = debug, started
+    quiet = args.log_quiet or getattr(args, "quiet", False)
+    if hasattr(args, "quiet"):
+        args.quiet = quiet  # -q hides the command's progress bars too
     if args.build_dir is not None:  # through the environment, so that the command's child and workers see it too
         os.environ["RAILCOSIM_BUILD"] = str(args.build_dir.resolve())
     if getattr(args, "force", False) and getattr(args, "out", None) is not None:
@@ -695,12 +714,25 @@ def main(argv: list[str] | None = None, supervise: bool | None = None) -> int:
         allow_foreign(args.out)
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
         signal.signal(signal.SIGTERM, _on_sigterm)
-    if not supervise:
-        return _run(args)
-    from railcosim.common.supervise import run_supervised
+    # set up before the fork: the supervised child inherits the handler, and only the child prints its messages
+    with command_output(_log_level(args.log_verbose, quiet)):
+        if not supervise:
+            return _run(args)
+        from railcosim.common.supervise import run_supervised
 
-    out = args.out if args.command in _FOLDER_COMMANDS else None
-    return run_supervised(lambda: _run(args), args.command, out=out, call_timeout=args.call_timeout)
+        out = args.out if args.command in _FOLDER_COMMANDS else None
+        return run_supervised(lambda: _run(args), args.command, out=out, call_timeout=args.call_timeout)
+
+
+_VERBOSE, _QUIET = ("-v", "--verbose"), ("-q", "--quiet")
+
+
+def _log_level(verbose: bool, quiet: bool) -> int:
+    """The level of the messages a command shows: -v the detail too, -q (or a command's --quiet) warnings and
+    errors only, else the notes too. -v wins over a command's --quiet: it was asked for by name."""
+    if verbose:
+        return logging.DEBUG
+    return logging.WARNING if quiet else logging.INFO
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -709,6 +741,7 @@ def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
+        # printed, not logged: no level fits "interrupted", and it is shown whatever -q says, as the exit code is
         print(f"railcosim {args.command}: interrupted", file=sys.stderr)
         return 130
     except Exception as e:
@@ -726,7 +759,7 @@ def _run(args: argparse.Namespace) -> int:
             code = RUN_FAILED
             text = (f"{type(e).__name__}: {e} (an error of railcosim itself: rerun with --debug for the traceback "
                     "and report it)")
-        print(f"railcosim {args.command}: error: {text}", file=sys.stderr)
+        log.error(text, extra={"command": args.command})  # railcosim CMD: error: TEXT
         return code
 
 

@@ -11,6 +11,7 @@ give the complex dynamic stiffness K = F1/q1: its magnitude (N/mm) and its phase
 from __future__ import annotations
 
 import ctypes
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,8 @@ import numpy as np
 from railcosim.fmi.units import Unit
 
 __all__ = ["RigSettings", "RigCurve", "frequency_response", "default_frequencies", "DIRECTIONS"]
+
+log = logging.getLogger(__name__)
 
 # direction -> (displacement input, velocity input, force output). The rig moves the bag top by r_rel = -q: q is
 # then the compression (vertical) or the displacement against which f pushes back (horizontal), so that K = F1/q1
@@ -280,7 +283,6 @@ def compare_reference(curves: list[RigCurve], reference: list[dict]) -> list[dic
 def run_rig_scenario(scenario, out_dir: str | Path, fmu: str | Path | None = None, show_progress: bool = True) -> dict:
     """Run every configuration and direction of a rig scenario; write ``rig.csv``, one PNG per direction and
     ``summary.json``, all of it in place of the folder's previous result when complete. Returns the summary."""
-    import sys
     import time
 
     from tqdm import tqdm
@@ -292,7 +294,7 @@ def run_rig_scenario(scenario, out_dir: str | Path, fmu: str | Path | None = Non
     final = Path(out_dir)
     job = rig_job(scenario)
     for note in recover(final):  # a rig run into this folder killed before: say what was found
-        print(f"railcosim: {note}", file=sys.stderr)
+        log.info(note)
     fmu = Path(fmu) if fmu else ensure_unit("AirSpring")
     total = sum(len(s.frequencies) for s in job.settings) * len(job.configurations)
     curves: list[RigCurve] = []

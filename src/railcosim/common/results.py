@@ -13,16 +13,18 @@ from __future__ import annotations
 
 import atexit
 import json
+import logging
 import math
 import os
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
 __all__ = ["atomic_write", "write_json", "write_text", "save_figure", "ResultFolder", "recover", "claim", "release",
            "release_lock", "OutputError", "allow_foreign", "MARKER"]
+
+log = logging.getLogger(__name__)
 
 
 def atomic_write(path: str | Path, data: bytes) -> Path:
@@ -275,7 +277,7 @@ class ResultFolder:
     def __enter__(self) -> Path:
         for note in recover(self.out):  # a command that recovered first holds the lock already
             if not self.quiet:
-                print(f"railcosim: {note}", file=sys.stderr)
+                log.info(note)
         try:
             for aside in (self.partial, self.previous):
                 if aside.exists() or aside.is_symlink():  # not ours: recover removes ours

@@ -18,6 +18,7 @@ the parent never loads one. Units: seconds.
 from __future__ import annotations
 
 import ctypes
+import logging
 import mmap
 import os
 import shutil
@@ -30,6 +31,8 @@ from typing import Callable
 
 __all__ = ["CallRecord", "call_record", "note_kernel", "note_call", "end_call", "run_supervised", "CALLS",
            "die_with_parent"]
+
+log = logging.getLogger(__name__)
 
 CALLS = {1: "fmi2SetReal", 2: "fmi2SetRealInputDerivatives", 3: "fmi2DoStep", 4: "fmi2GetReal",
          5: "fmi2GetReal (record)"}  # the C kernel's call codes (kernel.c)
@@ -149,6 +152,7 @@ def run_supervised(work: Callable[[], int], command: str, out: Path | None = Non
             finally:
                 shared.finished = 1
                 os._exit(code)
+    log.debug(f"the work runs in child process {pid}, watched by process {parent}")
     return _watch(pid, shared, command, out, call_timeout, private_tmp)
 
 
@@ -199,7 +203,7 @@ def _watch(pid: int, shared: _Shared, command: str, out: Path | None, call_timeo
                    "a unit must report an error by returning fmi2Error, not end the process")
     else:
         return os.WEXITSTATUS(status)
-    print(f"railcosim {command}: error: {message}", file=sys.stderr)
+    log.error(message, extra={"command": command})  # railcosim CMD: error: MESSAGE
     if out is not None:
         _clean(out, command)
     return 1
@@ -216,4 +220,4 @@ def _clean(out: Path, command: str) -> None:
     finally:
         release_lock(out)
     for note in notes:
-        print(f"railcosim {command}: {note}", file=sys.stderr)
+        log.info(note, extra={"command": command})

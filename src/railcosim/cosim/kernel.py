@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import shutil
 import subprocess
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +18,8 @@ from railcosim.common.paths import build_dir
 from railcosim.common.supervise import CALLS, CallRecord, call_record, note_kernel
 
 __all__ = ["Kernel"]
+
+log = logging.getLogger(__name__)
 
 _D = ctypes.POINTER(ctypes.c_double)
 _U = ctypes.POINTER(ctypes.c_uint)
@@ -57,6 +59,7 @@ def _address(function) -> int:
 
 class Kernel:
     _loaded: "Kernel | None" = None
+    _unavailable = False  # no compiler, or the kernel did not compile: said once, not tried again
 
     def __init__(self, lib: ctypes.CDLL):
         self.lib = lib
@@ -72,24 +75,34 @@ class Kernel:
         """The compiled kernel (compiled on first use); None, with a warning, where there is no C compiler."""
         if cls._loaded is not None:
             return cls._loaded
+        if cls._unavailable:
+            return None
         src = Path(__file__).with_name("kernel.c")
         digest = hashlib.sha256(src.read_bytes()).hexdigest()[:16]
         lib = build_dir() / "cache" / f"master_kernel-{digest}.so"
         if not lib.is_file():
             cc = shutil.which("cc") or shutil.which("gcc")
             if not cc:
-                warnings.warn("no C compiler: the master runs its Python loop (slower)")
-                return None
+                return cls._without("no C compiler: the master runs its Python loop (slower)")
             lib.parent.mkdir(parents=True, exist_ok=True)
             tmp = lib.with_name(lib.name + f".{np.random.randint(1 << 30)}.tmp")
             proc = subprocess.run([cc, "-O3", "-std=c99", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
                                    str(src), "-o", str(tmp)], capture_output=True, text=True)
             if proc.returncode != 0:
-                warnings.warn(f"the master's C kernel did not compile, the Python loop runs instead:\n{proc.stderr}")
-                return None
+                return cls._without(f"the master's C kernel did not compile, the Python loop runs instead:\n"
+                                    f"{proc.stderr}")
             tmp.replace(lib)
+            log.debug(f"compiled the master's C kernel: {lib}")
         cls._loaded = cls(ctypes.CDLL(str(lib)))
+        log.debug(f"the master's C kernel: {lib}")
         return cls._loaded
+
+    @classmethod
+    def _without(cls, why: str) -> None:
+        """No kernel: say *why* as a warning, once per process (the master asks at every run; a GA runs thousands)."""
+        cls._unavailable = True
+        log.warning(why)
+        return None
 
     def run(self, master, start_time: float, n_steps: int, y_t: np.ndarray, y_prev: np.ndarray, row: int,
             progress) -> int:

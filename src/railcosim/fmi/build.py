@@ -15,6 +15,7 @@ from __future__ import annotations
 import difflib
 import functools
 import hashlib
+import logging
 import math
 import os
 import re
@@ -41,6 +42,8 @@ __all__ = [
     "BuildError", "Variable", "UnitDescription", "read_unit", "unit_names", "generate_header", "write_sources",
     "build_unit", "ensure_unit", "compile_flags", "parameter_value", "default_start_values",
 ]
+
+log = logging.getLogger(__name__)
 
 PLATFORM = "linux64"
 # what fmus/runtime provides for every unit: the packaged modelDescription says so, whatever the repository's says
@@ -648,7 +651,9 @@ def ensure_unit(name: str, out_dir: str | Path | None = None) -> Path:
     stamp = out_dir / f".{name}.inputs"
     digest = _inputs_digest(name, default_start_values(name))
     if fmu.is_file() and stamp.is_file() and stamp.read_text() == digest:
+        log.debug(f"unit {name}: {fmu}, up to date")
         return fmu
+    log.debug(f"unit {name}: building {fmu} (its XML, sources or flags changed, or it is not built yet)")
     build_unit(name, out_dir)
     from railcosim.common.results import write_text
 

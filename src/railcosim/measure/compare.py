@@ -20,8 +20,8 @@ The metrics (docs/measurements.md), per channel, on the aligned record:
 
 from __future__ import annotations
 
+import logging
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,6 +33,8 @@ from railcosim.scenario.files import Scenario
 __all__ = ["BAND_CENTRES", "ModelRun", "Comparison", "sensor_refs", "simulate_channels", "align", "band_powers",
            "band_widths", "noise_floor", "band_errors", "channel_metrics", "compare_measurement", "overall_error", "compare_scenario",
            "EPS_DB", "CLIP_DB"]
+
+log = logging.getLogger(__name__)
 
 BAND_CENTRES = 10.0 ** (np.arange(-3, 19) / 10.0)   # Hz: 0.5 to 63 Hz, one-third octaves
 CLIP_DB = 30.0                                       # band errors beyond this say only "far off"
@@ -399,7 +401,7 @@ def compare_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str |
 
     out_dir = Path(out_dir)
     for note in recover(out_dir):
-        print(f"railcosim: {note}", file=sys.stderr)
+        log.info(note)
     sensor_map, measurements = load_measurements(scenario, paths)
     after = run_comparisons(scenario, sensor_map, measurements, show_progress=show_progress)
     before = None

@@ -15,8 +15,8 @@ AIC = N ln(RSS/N) + 2k, BIC = N ln(RSS/N) + k ln N (docs/measurements.md).
 
 from __future__ import annotations
 
+import logging
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +30,8 @@ from railcosim.scenario.effects import CATALOGUE, effect, present_values, unit_v
 from railcosim.scenario.files import Scenario
 
 __all__ = ["CLAIM", "Evidence", "Candidate", "signatures", "fit_candidate", "diagnose_scenario"]
+
+log = logging.getLogger(__name__)
 
 # What a claim needs (docs/measurements.md): the error down to this fraction or less, BIC lower by this much, the
 # cross-validated error down to this fraction, better in all held-out blocks but one at most (an effect that shows
@@ -587,7 +589,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
 
     out_dir = Path(out_dir)
     for note in recover(out_dir):
-        print(f"railcosim: {note}", file=sys.stderr)
+        log.info(note)
     sensor_map, measurements = load_measurements(scenario, paths)
     baseline = run_comparisons(scenario, sensor_map, measurements)
     target = _target(sensor_map, measurements, baseline)
@@ -606,8 +608,8 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
     results = [r for r in (checkpoint.get(name) for name in names) if r is not None]
     null = checkpoint.get(NULL) if recalibration else None
     if results or null:
-        print(f"railcosim: resuming: {len(results)} of {len(names)} refits done before"
-              + (", the recalibration too" if null else ""), file=sys.stderr)
+        log.info(f"resuming: {len(results)} of {len(names)} refits done before"
+                 + (", the recalibration too" if null else ""))
     with _Runs(scenario, workers, scheduler) as runs:
         if recalibration and null is None:
             with tqdm(total=MAX_ITERATIONS, desc="recalibrate", unit="iteration", disable=not show_progress,

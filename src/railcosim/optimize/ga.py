@@ -12,6 +12,7 @@ is 0, so selection passes it by.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -24,6 +25,8 @@ from railcosim.optimize.genome import BITS, TABLE_10, decode, encode
 from railcosim.common.results import write_json
 
 __all__ = ["GAConfig", "run_ga", "run_pareto", "pareto_front", "fitness_of", "CheckpointError", "check_resume"]
+
+log = logging.getLogger(__name__)
 
 
 class CheckpointError(RuntimeError):
@@ -145,16 +148,14 @@ def _load(out: Path, config: GAConfig) -> _State:
 
 def _say_what_is_replaced(out: Path) -> None:
     """A fresh run over the checkpoint of an interrupted one: say so (it is replaced; --resume would continue)."""
-    import sys
-
     try:
         done = json.loads((out / "checkpoint.json").read_text())["state"]["generation"]
         planned = json.loads((out / "checkpoint.json").read_text())["config"]["generations"]
     except (OSError, ValueError, KeyError, TypeError):
         return
     if done < planned:
-        print(f"railcosim: {out} holds the checkpoint of an interrupted run ({done} of {planned} generations); "
-              "this run starts anew and replaces it (--resume would have continued it)", file=sys.stderr)
+        log.info(f"{out} holds the checkpoint of an interrupted run ({done} of {planned} generations); "
+                 "this run starts anew and replaces it (--resume would have continued it)")
 
 
 def check_resume(config: GAConfig, out_dir: str | Path) -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import html
 import io
+import logging
 import sys
 import time
 from pathlib import Path
@@ -147,7 +148,7 @@ def run_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path
     phases = dict(phases or {})
     out_dir = Path(out_dir)
     for note in recover(out_dir):  # a run into out_dir killed before: say what was found
-        print(f"railcosim: {note}", file=sys.stderr)
+        logging.getLogger(__name__).info(note)
     engine = None
     if monolithic_substeps:
         from railcosim.cosim.monolithic import Monolithic
@@ -229,7 +230,7 @@ def _finish(about, s, result, vehicle, out_dir: Path, artifacts: bool, monolithi
 def _print_warnings(block: dict | None) -> None:
     """The safety block's warnings on stderr, one line each, as the command's other notes."""
     for text in (block or {}).get("warnings", []):
-        print(f"railcosim: warning: {text}", file=sys.stderr)
+        logging.getLogger(__name__).warning(text)
 
 
 def _csv(series: dict[str, np.ndarray]) -> str:

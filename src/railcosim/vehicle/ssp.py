@@ -17,6 +17,7 @@ must feed the wheelsets' ``track.*`` inputs itself (docs/units.md).
 
 from __future__ import annotations
 
+import logging
 import shutil
 import tempfile
 import zipfile
@@ -29,6 +30,8 @@ from railcosim.cosim.master import Component, Connection, Source, System
 from railcosim.common.quantities import base_exponents
 
 __all__ = ["export_ssp", "read_ssp", "run_ssp", "SspError", "SspCar", "validate_ssd"]
+
+log = logging.getLogger(__name__)
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -431,7 +434,6 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, s
     (Real, Integer, Boolean) as a time series (``timeseries.csv``) and ``summary.json`` with their final values,
     from the DefaultExperiment's startTime to its stopTime. *step_s* overrides the package's macro step (and the
     output interval of another tool's package)."""
-    import sys
     import time
 
     from railcosim.cosim.master import Master
@@ -459,7 +461,7 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, s
             return run_vehicle(vehicle, s, about, out_dir, show_progress, started=started,
                                command_started=command_started)
         for note in recover(out_dir):
-            print(f"railcosim: {note}", file=sys.stderr)
+            log.info(note)
         outputs, unrecorded = _outputs(car.system.components)
         master = Master(car.system, s.macro_step_s, order=s.order, extrapolation=s.extrapolation, record=outputs,
                         output_interval=s.output_interval_s)
