@@ -11,6 +11,7 @@ give the complex dynamic stiffness K = F1/q1: its magnitude (N/mm) and its phase
 from __future__ import annotations
 
 import ctypes
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +23,8 @@ from railcosim.fmi.units import Unit
 
 __all__ = ["RigSettings", "RigCurve", "RigRun", "frequency_response", "default_frequencies", "rig_scenario",
            "run_rig_scenario", "DIRECTIONS"]
+
+log = logging.getLogger(__name__)
 
 # direction -> (displacement input, velocity input, force output). The rig moves the bag top by r_rel = -q: q is
 # then the compression (vertical) or the displacement against which f pushes back (horizontal), so that K = F1/q1
@@ -310,7 +313,6 @@ def rig_scenario(scenario, out_dir: str | Path | None = None, *, fmu: str | Path
                  show_progress: bool = False) -> RigRun:
     """Run every configuration and direction of a rig scenario (*fmu*: another AirSpring unit than the built
     one); with *out_dir*, write the results there as `RigRun.save` does."""
-    import sys
     import time
 
     from tqdm import tqdm
@@ -322,7 +324,7 @@ def rig_scenario(scenario, out_dir: str | Path | None = None, *, fmu: str | Path
     job = rig_job(scenario)
     if out_dir is not None:
         for note in recover(Path(out_dir)):  # a rig run into this folder killed before: say what was found
-            print(f"railcosim: {note}", file=sys.stderr)
+            log.info(note)
     fmu = Path(fmu) if fmu else ensure_unit("AirSpring")
     total = sum(len(s.frequencies) for s in job.settings) * len(job.configurations)
     curves: list[RigCurve] = []

@@ -14,7 +14,7 @@ from __future__ import annotations
 import csv
 import html
 import io
-import sys
+import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +31,8 @@ from railcosim.vehicle.settings import FLOOR, SimulationSettings, _finite, check
 
 __all__ = ["track_of", "run_scenario", "run_vehicle", "simulate_scenario", "simulate_vehicle", "Simulation",
            "timeseries_csv", "read_timeseries"]
+
+log = logging.getLogger(__name__)
 
 def track_of(scenario: Scenario, length_m: float):
     """The track irregularities of the scenario: a measured file, or a synthetic realisation of a named spectrum
@@ -240,7 +242,7 @@ def simulate_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str |
     phases = dict(phases or {})
     if out_dir is not None:
         for note in recover(Path(out_dir)):  # a run into out_dir killed before: say what was found
-            print(f"railcosim: {note}", file=sys.stderr)
+            log.info(note)
     engine = None
     if monolithic_substeps:
         from railcosim.cosim.monolithic import Monolithic
@@ -318,7 +320,7 @@ def _finish(about, s, result, vehicle, out_dir: Path | None, artifacts: bool, mo
 def _print_warnings(block: dict | None) -> None:
     """The safety block's warnings on stderr, one line each, as the command's other notes."""
     for text in (block or {}).get("warnings", []):
-        print(f"railcosim: warning: {text}", file=sys.stderr)
+        log.warning(text)
 
 
 def timeseries_csv(series: dict[str, np.ndarray], units: dict[str, str]) -> str:
