@@ -41,7 +41,7 @@ SCHEMA: dict[str, dict[str, type | tuple | None] | type] = {
     "measurement": None,    # the sensor map of measured data: channels, time and speed columns (measurement.py)
     "track": {
         "spectrum": str, "level": (str, int), "seed": int, "level_factor": (int, float, dict), "file": str,
-        "ds_m": (int, float), "wavelength_band_m": list,
+        "ds_m": (int, float), "wavelength_band_m": list, "as_unit": bool,
     },
     "simulation": {
         "speed_kmh": (int, float), "duration_s": (int, float), "macro_step_s": (int, float),

@@ -200,16 +200,39 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
     offsets = {key: x["11"] - value for key, value in x.items()}
     placement = TrackPlacement(speed=speed, offsets=offsets, start=max(offsets.values()) + track.s[0],
                                ramp=float(scenario.get("simulation.ramp_s", 2.0)))
-    signals = track_signals(track, placement)
-    connections += [Connection(f"track.{name}", f"wheelset{name.split('.')[0]}.track.{name.split('.')[1]}")
-                    for name in signals]
+    sources = []
+    if scenario.get("track.as_unit", False):  # the car of FMUs only: the Track unit, stepped first, feeds them
+        fmu, values, links = track_unit(track, placement)
+        components.insert(0, Component("track", fmu, values))
+        connections += [Connection(f"track.{output}", f"wheelset{key}.{port}") for output, key, port in links]
+    else:  # the master's own source: the same values, computed in Python
+        signals = track_signals(track, placement)
+        connections += [Connection(f"track.{name}", f"wheelset{name.split('.')[0]}.track.{name.split('.')[1]}")
+                        for name in signals]
+        sources.append(Source("track", signals))
     record = car_record()
     if swaps:
         _check_swaps(swaps, components, connections, record, scenario)
     bogie["secondary.staticLoad"] = 2.0 * _static_force(fmus["AirSpring"], air)
-    system = System(components=components, connections=connections, sources=[Source("track", signals)])
+    system = System(components=components, connections=connections, sources=sources)
     return Vehicle(system=system, record=record, speed=speed, offsets=[offsets[k] for k in WHEELSETS],
                    track_source=track.source, track=track, placement=placement)
+
+
+def track_unit(track, placement: TrackPlacement) -> tuple[Path, dict, list[tuple[str, str, str]]]:
+    """The Track unit carrying *track*, kept in the build folder by the track's content (a GA's runs share one),
+    its parameters for *placement* and its connections to the wheelsets (``track_unit.track_component``)."""
+    import hashlib
+
+    from railcosim.common.paths import build_dir
+    from railcosim.vehicle.track_unit import track_connections, track_csv, track_fmu, track_parameters
+
+    values = track_parameters(placement)
+    text = track_csv(track)
+    fmu = build_dir() / "tracks" / f"Track-{hashlib.sha256(text).hexdigest()[:16]}.fmu"
+    if not fmu.is_file():
+        track_fmu(track, fmu.parent, fmu.name)
+    return fmu, values, track_connections()
 
 
 def car_record() -> list[str]:

@@ -18,6 +18,9 @@ must feed the wheelsets' ``track.*`` inputs itself (docs/units.md).
 from __future__ import annotations
 
 import logging
+import copy
+import dataclasses
+import re
 import shutil
 import tempfile
 import zipfile
@@ -94,6 +97,13 @@ def _parameter_binding(parent: etree._Element, name: str, values: dict, units: d
         _value_element(p, "ssv", value, units.get(key))
 
 
+def identifier(text: str) -> str:
+    """*text* as an identifier (letters, digits, underscores; not starting with a digit), as SSP engines want the
+    names of systems and packages."""
+    name = re.sub(r"\W", "_", text) or "car"
+    return f"_{name}" if name[0].isdigit() else name
+
+
 def export_ssp(scenario, out: str | Path) -> Path:
     """Write the scenario's car as an SSP 1.0 package at *out* (whole, or not at all)."""
     from fmpy import read_model_description
@@ -101,13 +111,15 @@ def export_ssp(scenario, out: str | Path) -> Path:
     from railcosim.common.results import atomic_write
     from railcosim.vehicle.simulate import track_of
     from railcosim.vehicle.settings import settings_of
-    from railcosim.vehicle.track import write_track_csv
     from railcosim.vehicle.car import vehicle_system
 
     out = Path(out)
     s = settings_of(scenario)
     track = track_of(scenario, s.speed_kmh / 3.6 * s.duration_s + 40.0)
-    vehicle = vehicle_system(scenario, s.duration_s, track)
+    # the car of FMUs only: the track is the Track unit, which carries the irregularities in its resources
+    data = copy.deepcopy(scenario.data)
+    data.setdefault("track", {})["as_unit"] = True
+    vehicle = vehicle_system(dataclasses.replace(scenario, data=data), s.duration_s, track)
     system = vehicle.system
     uses: dict[str, dict[str, str]] = {c.name: {} for c in system.components}
     for conn in system.connections:
@@ -116,8 +128,10 @@ def export_ssp(scenario, out: str | Path) -> Path:
             uses[si][sv] = "output"
         uses[ti][tv] = "input"
 
+    # the name an identifier (engines use it as one), the title as the description
     root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap={k: v for k, v in NS.items()},
-                         version="1.0", name=str(scenario.get("title", scenario.path.stem))[:200])
+                         version="1.0", name=identifier(scenario.path.stem),
+                         description=str(scenario.get("title", scenario.path.stem))[:200], generationTool="railcosim")
     car = etree.SubElement(root, _q("ssd", "System"), name="car",
                            description=f"railcosim car of {scenario.path.name}")
     elements = etree.SubElement(car, _q("ssd", "Elements"))
@@ -147,20 +161,6 @@ def export_ssp(scenario, out: str | Path) -> Path:
             all_units.add(v.unit or "")
         _parameter_binding(element, comp.name, comp.parameters, {k: md[k].unit for k in comp.parameters})
 
-    # the track: its irregularities as a resource, its placement as parameters
-    placement = vehicle.placement
-    track_element = etree.SubElement(elements, _q("ssd", "Component"), name="track", type=TRACK_TYPE,
-                                     source="resources/track.csv")
-    connectors = etree.SubElement(track_element, _q("ssd", "Connectors"))
-    for name in system.sources[0].signals:
-        _connector(connectors, name, "output", "Real", "m/s" if name.endswith("Rate") else "m")
-    track_values = {"speed": placement.speed, "start": placement.start, "ramp": placement.ramp, "ds": track.ds_m,
-                    **{f"offset.{k}": v for k, v in placement.offsets.items()}}
-    track_units = {"speed": "m/s", "start": "m", "ramp": "s", "ds": "m", **{f"offset.{k}": "m" for k in
-                                                                             placement.offsets}}
-    _parameter_binding(track_element, "track", track_values, track_units)
-    all_units |= {"m", "m/s", "s"}
-
     connections = etree.SubElement(car, _q("ssd", "Connections"))
     for conn in system.connections:
         (si, sv), (ti, tv) = conn.split()
@@ -171,8 +171,10 @@ def export_ssp(scenario, out: str | Path) -> Path:
     for unit in sorted(u for u in all_units if u):
         u = etree.SubElement(units, _q("ssc", "Unit"), name=unit)
         etree.SubElement(u, _q("ssc", "BaseUnit"), **{k: str(v) for k, v in base_exponents(unit).items()})
-    etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(float(s.duration_s)))
-    annotations = etree.SubElement(root, _q("ssd", "Annotations"))
+    experiment = etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0",
+                                  stopTime=repr(float(s.duration_s)))
+    # the master's settings where SSP 1.0 allows an annotation and engines that do not know it pass it by
+    annotations = etree.SubElement(experiment, _q("ssd", "Annotations"))
     annotation = etree.SubElement(annotations, _q("ssc", "Annotation"), type=SETTINGS_ANNOTATION)
     settings = etree.SubElement(annotation, "{urn:railcosim}Simulation", nsmap={"rc": "urn:railcosim"})
     for key, value in vars(s).items():
@@ -184,9 +186,6 @@ def export_ssp(scenario, out: str | Path) -> Path:
     if problems:  # our writer's bug, not the user's: say so plainly
         raise SspError(f"the SystemStructure.ssd written for {scenario.path} does not validate against SSP 1.0:\n  "
                        + "\n  ".join(problems[:20]))
-    with tempfile.TemporaryDirectory(prefix="railcosim-ssp-") as tmp:
-        csv = write_track_csv(track, Path(tmp) / "track.csv", unit="m")
-        resources["resources/track.csv"] = csv.read_bytes()
     resources["SystemStructure.ssd"] = etree.tostring(root, xml_declaration=True, encoding="UTF-8",
                                                       pretty_print=True)
     import io
@@ -294,7 +293,10 @@ def read_ssp(path: str | Path) -> SspCar:
                 raise SspError(f"{path}: component '{element.name}': no file '{element.source}' in the package")
             if kind == FMU_TYPE:
                 components.append(Component(element.name, resource, _parameters(element)))
-            elif kind == TRACK_TYPE:
+                ours = _track_unit(resource, components[-1].parameters, folder / f".{element.name}")
+                if ours is not None:  # our car's Track unit: the irregularities and the placement, for the report
+                    track, placement = ours
+            elif kind == TRACK_TYPE:  # the track component of the packages written before the Track unit
                 p = _parameters(element)
                 offsets = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("offset.")}
                 track = read_track_csv(resource, p["ds"])
@@ -335,6 +337,35 @@ def read_ssp(path: str | Path) -> SspCar:
     except Exception:
         shutil.rmtree(folder, ignore_errors=True)
         raise
+
+
+def _track_unit(fmu: Path, parameters: dict, scratch: Path):
+    """(track, placement) if *fmu* is railcosim's Track unit, else None."""
+    from fmpy import read_model_description
+
+    from railcosim.vehicle.car import TrackPlacement
+    from railcosim.vehicle.track import read_track_csv
+    from railcosim.vehicle.track_unit import RESOURCE, WHEELSETS, track_parameters
+
+    md = read_model_description(str(fmu), validate=False)
+    if md.modelName != "Track" or not (md.generationTool or "").startswith("railcosim"):
+        return None
+    defaults = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter" and v.start}
+    p = {**defaults, **parameters}
+    placement = TrackPlacement(speed=p["speed"], start=p["start"], ramp=p["ramp"],
+                               offsets={key: p[f"wheelset[{k}].offset"] for k, key in enumerate(WHEELSETS, 1)})
+    track_parameters(placement)  # in the unit's ranges
+    with zipfile.ZipFile(fmu) as zf:
+        scratch.mkdir(parents=True, exist_ok=True)
+        csv = scratch / RESOURCE
+        csv.write_bytes(zf.read(f"resources/{RESOURCE}"))
+    return read_track_csv(csv, _spacing(csv)), placement
+
+
+def _spacing(csv: Path) -> float:
+    """The sample spacing of a track file as the Track unit carries it (its first two distances)."""
+    rows = [line for line in csv.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    return float(rows[2].split(",")[0]) - float(rows[1].split(",")[0])
 
 
 DEFAULT_STEP_S = 1e-3  # a package of other units that states no step, and whose units state none
@@ -409,7 +440,8 @@ def _settings(root, path: Path):
 
     from railcosim.vehicle.settings import SimulationSettings
 
-    for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
+    for a in [*root.findall("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation", NS),
+              *root.findall("ssd:Annotations/ssc:Annotation", NS)]:  # where this writes it, and where it did
         if a.get("type") != SETTINGS_ANNOTATION:
             continue
         e = a.find("{urn:railcosim}Simulation")
