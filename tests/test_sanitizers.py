@@ -67,10 +67,24 @@ def _sources(unit: str, dest: Path) -> list[Path]:
     return c_files
 
 
-def _driver_command(cc: str, flags: list[str], src: Path, exe: Path, driver: Path = DRIVER) -> list[str]:
-    """One executable of *driver* and a unit's flat sources."""
-    return [cc, *[f for f in flags if f != "-fPIC"], f"-I{src}", f"-I{build.fmi_include_dir()}", str(driver),
-            *[str(p) for p in sorted(src.glob("*.c"))], "-o", str(exe), "-lm"]
+def _resources(unit: str, dest: Path) -> list[str]:
+    """For a unit that reads resources: its default ones written into *dest* (a folder whose name needs a
+    percent-escape in a URI, so that the unit's decoding runs too), and the compiler flag that gives the drivers its
+    URI; [] for the other units."""
+    files = build.default_resources(unit)
+    if not files:
+        return []
+    for name, data in files.items():
+        (dest / name).parent.mkdir(parents=True, exist_ok=True)
+        (dest / name).write_bytes(data)
+    return [f'-DRESOURCE_LOCATION="{dest.as_uri()}"']
+
+
+def _driver_command(cc: str, flags: list[str], src: Path, exe: Path, driver: Path = DRIVER,
+                    resources: list[str] = ()) -> list[str]:
+    """One executable of *driver* and a unit's flat sources; *resources*: the flags of `_resources`."""
+    return [cc, *[f for f in flags if f != "-fPIC"], *resources, f"-I{src}", f"-I{build.fmi_include_dir()}",
+            str(driver), *[str(p) for p in sorted(src.glob("*.c"))], "-o", str(exe), "-lm"]
 
 
 def test_there_are_units() -> None:
@@ -85,7 +99,7 @@ def sanitized_driver(unit: str, tmp_path: Path, driver: Path = DRIVER) -> tuple[
     _sources(unit, src)
     exe = tmp_path / driver.stem
     flags = build.compile_flags(sanitize=True)
-    cmd = _driver_command(cc, flags, src, exe, driver)
+    cmd = _driver_command(cc, flags, src, exe, driver, _resources(unit, tmp_path / "resources 1"))
     proc = _run(cmd, tmp_path)
     if proc.returncode != 0:
         _skip_if_sanitizers_unsupported(cc, [f for f in flags if f != "-fPIC"], tmp_path, proc.stderr)
@@ -114,7 +128,7 @@ def test_drive_unit_optimised(unit: str, tmp_path: Path) -> None:
     src = tmp_path / "sources"
     _sources(unit, src)
     exe = tmp_path / "drive_unit"
-    cmd = _driver_command(cc, build.compile_flags(), src, exe)
+    cmd = _driver_command(cc, build.compile_flags(), src, exe, resources=_resources(unit, tmp_path / "resources 1"))
     proc = _run(cmd, tmp_path)
     assert proc.returncode == 0, f"compiling the driver for {unit} failed:\n{' '.join(cmd)}\n{proc.stderr}"
     assert "warning:" not in proc.stderr, proc.stderr

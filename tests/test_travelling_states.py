@@ -42,7 +42,9 @@ else:
     state = unit.slave.deSerializeFMUstate(open(blob_path, "rb").read())
     unit.slave.setFMUstate(state)
     unit.slave.freeFMUstate(state)
-    unit.time = n_before * h
+    # the time travels with the state: the saving run's sum of steps, not n_before * h (a unit whose outputs are
+    # functions of time, the Track, would differ in the last bit)
+    unit.time = unit.last_successful_time()
     start = n_before
 trace = []
 for k in range(start, start + n_after):
@@ -53,7 +55,7 @@ unit.free()
 """
 
 
-@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "TrackContact"])
+@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "Track", "TrackContact"])
 def test_a_serialised_state_continues_bit_identically_in_a_fresh_process(unit, tmp_path):
     fmu = ensure_unit(unit)
     blob = tmp_path / f"{unit}.state"

@@ -161,13 +161,89 @@ static void set_start_values(Instance *inst) {
 
 /* ---------------------------------------------------------------------------------- inquiry and life cycle */
 
+#ifdef UNIT_RESOURCES
+static int hex_value(char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+/* The local folder that fmuResourceLocation names, ending in '/': a file: URI (RFC 8089: file:///path,
+ * file://localhost/path or file:/path) with its percent-escapes decoded, or a plain absolute path (taken as it is),
+ * which some importers pass. NULL, after logging why, for anything else. The caller frees it with freeMemory. */
+static char *resource_folder(Instance *inst, const char *location) {
+    if (!location || !location[0]) {
+        unit_error(inst, "fmi2Instantiate: %s reads its resources/ folder, but fmuResourceLocation is %s.",
+                   MODEL_NAME, location ? "empty" : "NULL");
+        return NULL;
+    }
+    const char *path = location;
+    int uri = strncmp(location, "file:", 5) == 0;
+    if (uri) {
+        path = location + 5;
+        if (strncmp(path, "//", 2) == 0) {
+            path += 2; /* the authority: empty or localhost, this machine */
+            if (strncmp(path, "localhost/", 10) == 0) path += 9;
+        }
+    }
+    if (path[0] != '/') {
+        unit_error(inst, "fmi2Instantiate: fmuResourceLocation '%s' is not a file: URI of a local folder (expected "
+                         "file:///path/to/resources).", location);
+        return NULL;
+    }
+#ifdef _WIN32
+    if (path[1] && path[2] == ':') path++; /* file:///C:/... */
+#endif
+    size_t n = strlen(path);
+    char *folder = (char *)inst->callbacks.allocateMemory(n + 2, 1);
+    if (!folder) {
+        unit_error(inst, "fmi2Instantiate: out of memory.");
+        return NULL;
+    }
+    size_t j = 0;
+    for (size_t k = 0; k < n; k++) {
+        if (path[k] != '%' || !uri) {
+            folder[j++] = path[k];
+            continue;
+        }
+        int high = hex_value(path[k + 1]), low = high < 0 ? -1 : hex_value(path[k + 2]);
+        if (low < 0 || high * 16 + low == 0) {
+            unit_error(inst, "fmi2Instantiate: fmuResourceLocation '%s' has a malformed percent-escape at character "
+                             "%zu (expected %%XX with two hexadecimal digits, not %%00).", location,
+                       (size_t)(path - location) + k + 1);
+            inst->callbacks.freeMemory(folder);
+            return NULL;
+        }
+        folder[j++] = (char)(high * 16 + low);
+        k += 2;
+    }
+    if (folder[j - 1] != '/') folder[j++] = '/';
+    folder[j] = '\0';
+    return folder;
+}
+
+/* The unit reads its resources; 0 (after it logged why) if it cannot. */
+static int read_resources(Instance *inst, const char *location) {
+    char *folder = resource_folder(inst, location);
+    if (!folder) return 0;
+    fmi2Status status = unit_instantiate(inst, folder);
+    inst->callbacks.freeMemory(folder);
+    if (status == fmi2OK || status == fmi2Warning) return 1;
+    unit_free_instance(inst);
+    return 0;
+}
+#endif
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
+#ifndef UNIT_RESOURCES
     (void)fmuResourceLocation;
+#endif
     (void)visible;
     if (!functions || !functions->allocateMemory || !functions->freeMemory) return NULL;
     Instance *inst = (Instance *)functions->allocateMemory(1, sizeof(Instance));
@@ -199,6 +275,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         goto error;
     }
     set_start_values(inst);
+#ifdef UNIT_RESOURCES
+    if (!read_resources(inst, fmuResourceLocation)) goto error;
+#endif
     return inst;
 error:
     functions->freeMemory(inst->name);
@@ -209,6 +288,9 @@ error:
 void fmi2FreeInstance(fmi2Component c) {
     Instance *inst = (Instance *)c;
     if (!inst) return;
+#ifdef UNIT_RESOURCES
+    unit_free_instance(inst);
+#endif
     fmi2CallbackFreeMemory freeMemory = inst->callbacks.freeMemory;
     freeMemory(inst->name);
     freeMemory(inst);
@@ -647,6 +729,7 @@ static void inputs_at(Instance *inst, const double *u0, double tau) {
     }
 }
 
+#if N_STATES > 0
 /* Evaluate the derivatives at state x and input offset tau into dx. */
 static void stage(Instance *inst, const double *u0, double tau, const double *x, double *dx) {
     for (int k = 0; k < N_STATES; k++) inst->s.r[STATE_INDEX[k]] = x[k];
@@ -654,6 +737,7 @@ static void stage(Instance *inst, const double *u0, double tau, const double *x,
     unit_derivatives(inst);
     for (int k = 0; k < N_STATES; k++) dx[k] = inst->s.r[DERIVATIVE_INDEX[k]];
 }
+#endif
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
@@ -674,6 +758,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     }
     if (!inputs_finite(inst, "fmi2DoStep")) return fail(inst);
 
+#if N_STATES > 0
     double maxStep = inst->s.r[R_integrator_stepSize];
     if (!(maxStep > 0) || !isfinite(maxStep)) maxStep = communicationStepSize;
     double nSteps = ceil(communicationStepSize / maxStep - 1e-9);
@@ -714,6 +799,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
      * stay the inputs until the master sets new ones (outputs and inputs agree; a master that holds its inputs
      * holds these) */
     for (int j = 0; j < N_STATES; j++) inst->s.r[STATE_INDEX[j]] = x[j];
+#else
+    /* no states, nothing to integrate: the outputs at t + H follow from the time, the parameters and the inputs */
+    double u0[ALLOC_LEN(N_INPUTS)];
+    for (int k = 0; k < N_INPUTS; k++) u0[k] = inst->s.r[INPUT_INDEX[k]];
+    inst->fault[0] = '\0';
+#endif
     inst->s.time = currentCommunicationPoint + communicationStepSize;
     inputs_at(inst, u0, communicationStepSize);
     unit_derivatives(inst);

@@ -5,8 +5,10 @@
  * derivative pairs. A unit's physics therefore names its variables only through those constants: a variable renamed or
  * removed in the XML is a compile error, never a silent mismatch.
  *
- * A unit supplies four functions. The runtime does everything else (instances, state machine, logging, get/set,
- * FMU state, input interpolation and the fixed-step RK4 loop inside fmi2DoStep). */
+ * A unit supplies four functions (six if it reads resources, see UNIT_RESOURCES below). The runtime does everything
+ * else (instances, state machine, logging, get/set, FMU state, input interpolation and the fixed-step RK4 loop inside
+ * fmi2DoStep; a unit without states has nothing to integrate, and fmi2DoStep only brings its outputs to the step's
+ * end). */
 #ifndef RAILCOSIM_UNIT_H
 #define RAILCOSIM_UNIT_H
 
@@ -36,6 +38,10 @@ typedef struct Instance {
     int logCategories;                 /* bit set of enabled categories */
     double scratch[5][ALLOC_LEN(N_STATES)]; /* RK4 stages and the state at the start of a step */
     char fault[256];                   /* set by unit_fault(): why the current step cannot be trusted */
+#ifdef UNIT_RESOURCES
+    void *data;                        /* what unit_instantiate() read from the resources: not part of the FMU
+                                        * state, so it must not change after fmi2Instantiate */
+#endif
 } Instance;
 
 /* Variable access inside a unit's physics: RV(f_3) is the Real "f[3]", BV(useTestedSet) the Boolean. */
@@ -59,6 +65,20 @@ void unit_derivatives(Instance *inst);
 
 /* From the inputs, parameters and states, write every output that is not a state. */
 void unit_outputs(Instance *inst);
+
+#ifdef UNIT_RESOURCES
+/* A unit that reads its FMU's resources/ folder (the build defines UNIT_RESOURCES in unit_variables.h for a unit
+ * with a folder fmus/<Unit>/resources/, which holds its default resources) supplies two more functions.
+ *
+ * At fmi2Instantiate, after the start values are set: read what the unit needs from the folder *resources* (a local
+ * path ending in '/', decoded from fmuResourceLocation by the runtime) into inst->data, allocated with
+ * inst->callbacks.allocateMemory. Return fmi2Error after logging with unit_error() which file, which line and what
+ * was expected; fmi2Instantiate then calls unit_free_instance() and returns NULL. */
+fmi2Status unit_instantiate(Instance *inst, const char *resources);
+
+/* At fmi2FreeInstance, and after a failed unit_instantiate(): free what inst->data holds (it may be NULL). */
+void unit_free_instance(Instance *inst);
+#endif
 
 /* --- supplied by the runtime ---------------------------------------------------------------------------------- */
 

@@ -21,6 +21,11 @@
 #define UNIT_VARIABLE_TABLES
 #include "unit_variables.h"
 
+/* the unit's resources/ folder as a URI, for a unit that reads one (tests/test_sanitizers.py defines it) */
+#ifndef RESOURCE_LOCATION
+#define RESOURCE_LOCATION ""
+#endif
+
 #define STEPS 2000
 #define STATE_STEPS 100
 #define H 1e-3
@@ -257,12 +262,12 @@ int main(void) {
 
     /* --- 1./2. two instances, 2000 steps with sinusoidal inputs ------------------------------------------- */
     printf("drive_unit: two instances, %d steps\n", STEPS);
-    fmi2Component a = fmi2Instantiate("a", fmi2CoSimulation, INSTANTIATION_TOKEN, "", &callbacks, fmi2False,
-                                      fmi2False);
+    fmi2Component a = fmi2Instantiate("a", fmi2CoSimulation, INSTANTIATION_TOKEN, RESOURCE_LOCATION, &callbacks,
+                                      fmi2False, fmi2False);
     REQUIRE(a, "fmi2Instantiate(a) returned NULL (last error: %s)", last_error);
     /* the second instance logs every call (exercises the logCalls path) */
-    fmi2Component b = fmi2Instantiate("b", fmi2CoSimulation, INSTANTIATION_TOKEN, "", &callbacks, fmi2False,
-                                      fmi2True);
+    fmi2Component b = fmi2Instantiate("b", fmi2CoSimulation, INSTANTIATION_TOKEN, RESOURCE_LOCATION, &callbacks,
+                                      fmi2False, fmi2True);
     REQUIRE(b, "fmi2Instantiate(b) returned NULL (last error: %s)", last_error);
     REQUIRE(a != b, "both instances have the same address");
     initialize(a, __LINE__);
@@ -285,8 +290,8 @@ int main(void) {
             "fmi2GetRealStatus(fmi2LastSuccessfulTime) = %.12g, expected %.12g", last_time, STEPS * H);
 
     /* no shared state between instances: a third instance run alone reproduces a exactly */
-    fmi2Component c3 = fmi2Instantiate("c", fmi2CoSimulation, INSTANTIATION_TOKEN, "", &callbacks, fmi2False,
-                                       fmi2False);
+    fmi2Component c3 = fmi2Instantiate("c", fmi2CoSimulation, INSTANTIATION_TOKEN, RESOURCE_LOCATION, &callbacks,
+                                       fmi2False, fmi2False);
     REQUIRE(c3, "fmi2Instantiate(c) returned NULL");
     initialize(c3, __LINE__);
     for (long k = 0; k < STEPS; k++) step(c3, k, 0.0, replay + (size_t)k * row, __LINE__);
@@ -523,18 +528,36 @@ int main(void) {
         /* fmi2Instantiate refuses a wrong GUID, Model Exchange and an empty name, without leaking */
         {
             long before = log_count[fmi2Error];
-            REQUIRE(!fmi2Instantiate("x", fmi2CoSimulation, "{not-the-guid}", "", &callbacks, fmi2False, fmi2False),
-                    "fmi2Instantiate accepted a wrong GUID");
-            REQUIRE(!fmi2Instantiate("x", fmi2CoSimulation, NULL, "", &callbacks, fmi2False, fmi2False),
-                    "fmi2Instantiate accepted a NULL GUID");
-            REQUIRE(!fmi2Instantiate("x", fmi2ModelExchange, INSTANTIATION_TOKEN, "", &callbacks, fmi2False,
+            REQUIRE(!fmi2Instantiate("x", fmi2CoSimulation, "{not-the-guid}", RESOURCE_LOCATION, &callbacks, fmi2False,
                                      fmi2False),
+                    "fmi2Instantiate accepted a wrong GUID");
+            REQUIRE(!fmi2Instantiate("x", fmi2CoSimulation, NULL, RESOURCE_LOCATION, &callbacks, fmi2False,
+                                     fmi2False),
+                    "fmi2Instantiate accepted a NULL GUID");
+            REQUIRE(!fmi2Instantiate("x", fmi2ModelExchange, INSTANTIATION_TOKEN, RESOURCE_LOCATION, &callbacks,
+                                     fmi2False, fmi2False),
                     "fmi2Instantiate accepted Model Exchange");
-            REQUIRE(!fmi2Instantiate("", fmi2CoSimulation, INSTANTIATION_TOKEN, "", &callbacks, fmi2False, fmi2False),
+            REQUIRE(!fmi2Instantiate("", fmi2CoSimulation, INSTANTIATION_TOKEN, RESOURCE_LOCATION, &callbacks,
+                                     fmi2False, fmi2False),
                     "fmi2Instantiate accepted an empty instance name");
             REQUIRE(log_count[fmi2Error] >= before + 4, "a refused fmi2Instantiate logged no error");
-            REQUIRE(!fmi2Instantiate("x", fmi2CoSimulation, INSTANTIATION_TOKEN, "", NULL, fmi2False, fmi2False),
+            REQUIRE(!fmi2Instantiate("x", fmi2CoSimulation, INSTANTIATION_TOKEN, RESOURCE_LOCATION, NULL, fmi2False,
+                                     fmi2False),
                     "fmi2Instantiate accepted NULL callbacks");
+#ifdef UNIT_RESOURCES
+            /* a unit that reads its resources refuses a location it cannot read them from, with a message */
+            static const char *const nowhere[] = {NULL, "", "file:///nowhere/", "http://host/resources/",
+                                                  "file://host/resources/", "relative/resources", "file:///bad%zz/",
+                                                  "file:///bad%00/", "file:///trailing%"};
+            for (size_t k = 0; k < sizeof nowhere / sizeof *nowhere; k++) {
+                long errors = log_count[fmi2Error];
+                REQUIRE(!fmi2Instantiate("x", fmi2CoSimulation, INSTANTIATION_TOKEN, nowhere[k], &callbacks, fmi2False,
+                                         fmi2False),
+                        "fmi2Instantiate accepted the resource location '%s'", nowhere[k] ? nowhere[k] : "(null)");
+                REQUIRE(log_count[fmi2Error] > errors, "the resource location '%s' was refused without a message",
+                        nowhere[k] ? nowhere[k] : "(null)");
+            }
+#endif
         }
         /* a NULL instance is an error, never a crash */
         check_status(fmi2DoStep(NULL, 0.0, H, fmi2True), fmi2Error, "fmi2DoStep(NULL)", __LINE__);

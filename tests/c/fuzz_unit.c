@@ -25,6 +25,11 @@
 #define UNIT_VARIABLE_TABLES
 #include "unit_variables.h"
 
+/* the unit's resources/ folder as a URI, for a unit that reads one (tests/test_fuzz.py defines it) */
+#ifndef RESOURCE_LOCATION
+#define RESOURCE_LOCATION "file:///nowhere"
+#endif
+
 #define SLOTS 3
 
 static long messages, live_allocations, steps_done;
@@ -127,7 +132,8 @@ static void run_program(const uint8_t *data, size_t size) {
             const char *token = how == 1 ? "{not-the-token}" : INSTANTIATION_TOKEN;
             long before = messages;
             inst[s] = fmi2Instantiate(how == 2 ? "" : "fuzz", how == 3 ? fmi2ModelExchange : fmi2CoSimulation,
-                                      token, how == 4 ? NULL : "file:///nowhere", how == 5 ? NULL : &CALLBACKS,
+                                      token, how == 4 ? NULL : how == 7 ? "file:///nowhere" : RESOURCE_LOCATION,
+                                      how == 5 ? NULL : &CALLBACKS,
                                       fmi2False, (fmi2Boolean)(how == 6));
             if (!inst[s] && how != 5 && messages == before) {
                 fprintf(stderr, "fuzz_unit: fmi2Instantiate (variant %u) failed without a message\n", how);
