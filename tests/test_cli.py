@@ -34,7 +34,7 @@ def _rate_port(port: str) -> str | None:
     return None
 
 
-@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "TrackContact"])
+@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "Track", "TrackContact"])
 def test_the_units_doc_examples_move_each_position_with_its_velocity(unit):
     import numpy as np
 
@@ -51,7 +51,7 @@ def test_the_units_doc_examples_move_each_position_with_its_velocity(unit):
         np.testing.assert_allclose(v, np.gradient(x, t), atol=1e-6 * np.ptp(v))
 
 
-@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "TrackContact"])
+@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "Track", "TrackContact"])
 def test_the_units_doc_examples_run_as_printed(unit, capsys):
     import re
 

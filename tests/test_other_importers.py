@@ -35,7 +35,7 @@ def javafmi() -> list[str]:
             "RunUnit"]
 
 
-@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "TrackContact"])
+@pytest.mark.parametrize("unit", ["AirSpring", "Bogie", "Carbody", "Track", "TrackContact"])
 def test_a_unit_gives_the_same_results_in_fmpy_and_in_javafmi(unit, javafmi, tmp_path):
     from fmpy import simulate_fmu
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from railcosim.fmi.build import read_unit, unit_names
+from railcosim.fmi.build import default_resources, read_unit, reads_resources, unit_names
 
 __all__ = ["unit_markdown", "units_markdown"]
 
@@ -27,6 +27,8 @@ EXAMPLES = {
     "TrackContact": ({"primary.f[3]": "-95217.0 + 0 * t", "track.vertical": "0.001 * np.sin(2 * np.pi * 10.0 * t)",
                       "track.verticalRate": "0.001 * 2 * np.pi * 10.0 * np.cos(2 * np.pi * 10.0 * t)"},
                      "wheel[1].Q", "the axle load, a 1 mm vertical irregularity at 10 Hz: the left wheel's force"),
+    "Track": ({}, "wheelset[1].vertical", "no inputs: the default track (the flagship's first 120 m) fading in under "
+              "the leading wheelset at 80 km/h"),
 }
 
 
@@ -35,13 +37,14 @@ def example(name: str) -> str:
     inputs, output, what = EXAMPLES[name]
     columns = ", ".join(inputs.values())
     dtype = ", ".join(f'("{port}", float)' for port in inputs)
-    return "\n".join([
-        f"# {what} (railcosim build {name} --out . writes {name}.fmu)",
-        "import numpy as np; from fmpy import simulate_fmu",
-        "t = np.linspace(0.0, 1.0, 1001)",
-        f'u = np.array(list(zip(t, {columns})), dtype=[("time", float), {dtype}])',
-        f'r = simulate_fmu("{name}.fmu", stop_time=1.0, output_interval=1e-3, input=u, '
-        f'output=["{output}"])',
+    lines = [f"# {what} (railcosim build {name} --out . writes {name}.fmu)", "import numpy as np; from fmpy import "
+             "simulate_fmu"]
+    if inputs:
+        lines += ["t = np.linspace(0.0, 1.0, 1001)",
+                  f'u = np.array(list(zip(t, {columns})), dtype=[("time", float), {dtype}])']
+    given = ", input=u" if inputs else ""
+    return "\n".join(lines + [
+        f'r = simulate_fmu("{name}.fmu", stop_time=1.0, output_interval=1e-3{given}, output=["{output}"])',
         f'print(r["{output}"].min(), r["{output}"].max())'])
 
 
@@ -50,11 +53,20 @@ def unit_markdown(name: str) -> str:
     root = desc.tree.getroot()
     lines = [f"## {desc.name}", "", root.get("description", ""), ""]
     states = [desc.variables[v.derivative_of - 1] for v in desc.variables if v.derivative_of is not None]
-    lines += ["### Internal states", "",
-              f"{len(states)} states, integrated with RK4 inside `fmi2DoStep` at `integrator.stepSize` (the FMU "
-              "state, `fmi2GetFMUstate` / `fmi2SerializeFMUstate`, holds them with the inputs and their slopes, as "
-              "plain data): " + ", ".join(f"`{s.name}` ({s.unit or '1'})" for s in states) + ".", "",
-              "### From another tool", "", "```python", example(name), "```", ""]
+    if states:
+        summary = (f"{len(states)} states, integrated with RK4 inside `fmi2DoStep` at `integrator.stepSize` (the FMU "
+                   "state, `fmi2GetFMUstate` / `fmi2SerializeFMUstate`, holds them with the inputs and their slopes, "
+                   "as plain data): " + ", ".join(f"`{s.name}` ({s.unit or '1'})" for s in states) + ".")
+    else:
+        summary = ("None: the outputs are functions of time, the parameters and the inputs, which `fmi2DoStep` "
+                   "evaluates at the step's end (the FMU state holds the time and the values, as plain data).")
+    lines += ["### Internal states", "", summary, ""]
+    if reads_resources(name):
+        files = ", ".join(f"`resources/{f}`" for f in default_resources(name))
+        lines += ["### Resources", "",
+                  f"Reads {files} of its FMU at `fmi2Instantiate` (a missing or malformed file fails it with the file "
+                  f"and the line); `railcosim build {name}` ships the defaults of `fmus/{name}/resources/`.", ""]
+    lines += ["### From another tool", "", "```python", example(name), "```", ""]
     for causality, title in SECTIONS:
         vs = [v for v in desc.variables if v.causality == causality]
         if not vs:
