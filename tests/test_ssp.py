@@ -24,21 +24,39 @@ def test_the_flagship_round_trips_through_ssp_to_the_same_result(tmp_path):
     with zipfile.ZipFile(package) as zf:
         names = set(zf.namelist())
         root = etree.fromstring(zf.read("SystemStructure.ssd"))
-    assert {"SystemStructure.ssd", "resources/AirSpring.fmu", "resources/Bogie.fmu", "resources/Carbody.fmu",
-            "resources/TrackContact.fmu", "resources/track.csv"} <= names
+    assert names == {"SystemStructure.ssd", "resources/AirSpring.fmu", "resources/Bogie.fmu", "resources/Carbody.fmu",
+                     "resources/TrackContact.fmu", "resources/Track.fmu"}  # FMUs only: the track is a unit
     assert validate_ssd(root) == []
     ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
           "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon"}
-    assert len(root.findall(".//ssd:Component", ns)) == 12  # 11 units and the track
+    components = root.findall(".//ssd:Component", ns)
+    assert len(components) == 12 and {c.get("type") for c in components} == {"application/x-fmu-sharedlibrary"}
+    assert root.get("name") == "straight_80kmh" and root.get("name").isidentifier()  # engines take it as a name
+    assert root.find("ssd:Annotations", ns) is None  # the master's settings sit in the DefaultExperiment
+    assert root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation", ns).get("type") == \
+        "org.railcosim.simulation"
     f3 = root.find(".//ssd:Component[@name='airSpring11']/ssd:Connectors/ssd:Connector[@name='f[3]']", ns)
     assert f3.get("kind") == "output" and f3.find("ssc:Real", ns).get("unit") == "N"
     newton = root.find("ssd:Units/ssc:Unit[@name='N']/ssc:BaseUnit", ns)
     assert (newton.get("kg"), newton.get("m"), newton.get("s")) == ("1", "1", "-2")
 
     from_ssp = run_ssp(package, tmp_path / "ssp", show_progress=False)
-    from_toml = run_scenario(scenario, tmp_path / "toml", show_progress=False)
+    as_unit = load_scenario(scenarios_dir() / "straight-80kmh.toml", [*SHORT, "track.as_unit=true"])
+    from_toml = run_scenario(as_unit, tmp_path / "toml", show_progress=False)
     assert from_ssp["wz_vertical_mean"] == from_toml["wz_vertical_mean"]  # bit for bit: the same system
     assert from_ssp["wz_lateral_mean"] == from_toml["wz_lateral_mean"]
+    assert from_ssp["safety"]["overall"] == from_toml["safety"]["overall"]  # the report knows the track
+
+
+def test_the_car_of_fmus_only_rides_as_the_car_with_the_masters_track(tmp_path):
+    """The flagship with its track as the Track unit and with the master's own track source: the same Wz."""
+    scenario = scenarios_dir() / "straight-80kmh.toml"
+    sources = run_scenario(load_scenario(scenario), tmp_path / "sources", show_progress=False)
+    unit = run_scenario(load_scenario(scenario, ["track.as_unit=true"]), tmp_path / "unit", show_progress=False)
+    for key in ("wz_vertical_mean", "wz_lateral_mean"):
+        assert unit[key] == pytest.approx(sources[key], rel=1e-9, abs=0.0)
+    assert unit["safety"]["overall"]["max_abs_yq"] == pytest.approx(sources["safety"]["overall"]["max_abs_yq"],
+                                                                    rel=1e-9)
 
 
 def test_a_package_written_by_another_tool_runs(tmp_path):

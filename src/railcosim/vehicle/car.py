@@ -227,9 +227,12 @@ def track_unit(track, placement: TrackPlacement) -> tuple[Path, dict, list[tuple
     from railcosim.common.paths import build_dir
     from railcosim.vehicle.track_unit import track_connections, track_csv, track_fmu, track_parameters
 
+    from railcosim.fmi.build import _inputs_digest
+
     values = track_parameters(placement)
     text = track_csv(track)
-    fmu = build_dir() / "tracks" / f"Track-{hashlib.sha256(text).hexdigest()[:16]}.fmu"
+    key = hashlib.sha256(text + _inputs_digest("Track", {}).encode()).hexdigest()[:16]  # the track and the unit
+    fmu = build_dir() / "tracks" / f"Track-{key}.fmu"
     if not fmu.is_file():
         track_fmu(track, fmu.parent, fmu.name)
     return fmu, values, track_connections()

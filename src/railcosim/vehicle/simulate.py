@@ -130,6 +130,9 @@ def simulate_scenario(scenario: Scenario, out_dir: str | Path | None = None, *, 
     what a GA evaluation needs). *command_started*: as for `simulate_vehicle`."""
     started = time.perf_counter()
     s = settings_of(scenario)
+    if monolithic_substeps and scenario.get("track.as_unit", False):
+        raise scenario.error("track.as_unit", "the monolithic reference (--monolithic) takes the track from the "
+                                              "master's own source, not from the Track unit: leave as_unit out")
     speed = s.speed_kmh / 3.6
     length = speed * s.duration_s + 40.0  # the train's length behind the first wheelset, and a margin
     from railcosim.vehicle.car import car_record

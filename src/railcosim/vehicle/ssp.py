@@ -141,10 +141,11 @@ def export_ssp(scenario, out: str | Path) -> Path:
     for comp in system.components:
         fmu = Path(comp.fmu)
         if fmu not in sources:
-            name = f"resources/{fmu.stem}.fmu"
+            model = read_model_description(str(fmu)).modelName  # Track.fmu, not the build's Track-<digest>.fmu
+            name = f"resources/{model}.fmu"
             k = 2
             while name in resources:
-                name, k = f"resources/{fmu.stem}_{k}.fmu", k + 1
+                name, k = f"resources/{model}_{k}.fmu", k + 1
             sources[fmu] = name
             resources[name] = fmu.read_bytes()
         md = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
