@@ -479,7 +479,8 @@ def run_ssp(path: str | Path, out_dir: str | Path, show_progress: bool = True, s
     car = read_ssp(path)
     try:
         names = {c.name for c in car.system.components}
-        title = etree.parse(str(car.folder / "SystemStructure.ssd")).getroot().get("name", path.stem)
+        root = etree.parse(str(car.folder / "SystemStructure.ssd")).getroot()
+        title = root.get("description") or root.get("name", path.stem)  # ours: the scenario's title
         s = car.settings
         if step_s is not None:
             from dataclasses import replace
