@@ -260,8 +260,8 @@ def rig_sweep_seconds() -> float:
 
 def ga_evaluations_per_second(workers: int, n: int = 6) -> float:
     """Flagship GA evaluations per second on *workers* local processes (distinct sets, no cache)."""
-    from railcosim.optimize.evaluation import Evaluator
-    from railcosim.optimize.genome import encode
+    from railcosim.optimization.evaluation import Evaluator
+    from railcosim.optimization.genome import encode
 
     genomes = [encode(20 + 12 * k, 40 + 150 * k, 10 + 35 * k) for k in range(n)]
     with Evaluator(ROOT / "scenarios" / "straight-80kmh.toml", [], cache=None, workers=workers) as evaluate:

@@ -7,8 +7,8 @@ import itertools
 import json
 import sys
 
-from railcosim.optimize.evaluation import Evaluator, FitnessCache, context_key
-from railcosim.optimize.genome import decode, encode
+from railcosim.optimization.evaluation import Evaluator, FitnessCache, context_key
+from railcosim.optimization.genome import decode, encode
 from railcosim.common.paths import build_dir, scenarios_dir
 
 SCENARIO = scenarios_dir() / "straight-80kmh.toml"

@@ -117,8 +117,10 @@ def test_the_rig_gives_the_curves_its_command_writes(tmp_path):
 
 def test_the_package_names_its_api():
     assert set(railcosim.__all__) <= set(dir(railcosim))
+    railcosim.load_scenario("straight-80kmh")  # the API loaded, with every subpackage it imports
     for name in railcosim.__all__:
-        assert getattr(railcosim, name) is not None
+        value = getattr(railcosim, name)
+        assert name == "__version__" or callable(value), f"railcosim.{name} is {value!r}, not the API's"
     assert railcosim.simulate.__doc__ and "Simulation" in railcosim.simulate.__doc__
     assert (project_root() / "src" / "railcosim" / "py.typed").is_file()
     with pytest.raises(AttributeError, match="no attribute 'simulat'"):
@@ -151,3 +153,27 @@ def test_the_commands_time_series_reads_as_a_measured_record(command, tmp_path):
     series, units = read_timeseries(command / "timeseries.csv")
     assert record.units["carbody.sensor[1].a[3]"] == units["carbody.sensor[1].a[3]"] == "m/s2"
     np.testing.assert_array_equal(record.channels["carbody.sensor[1].a[3]"], series["carbody.sensor[1].a[3]"])
+
+
+def test_an_empty_table_changes_nothing_and_the_rig_names_values_given_in_python():
+    base = railcosim.load_scenario("straight-80kmh")
+    assert railcosim.load_scenario("straight-80kmh", air_spring={}).data["air_spring"] == base.data["air_spring"]
+    from railcosim.airspring.rig import rig_job, run_title
+
+    scenario = railcosim.load_scenario("airspring-normal", air_spring={"reservoirVolume": "60 L"})
+    (label, parameters), = rig_job(scenario).configurations
+    assert "60 L" in run_title(scenario, parameters) and "set in the call" in run_title(scenario, parameters)
+
+
+def test_save_keeps_the_runs_own_times_and_does_not_warn_again(tmp_path, caplog):
+    import time
+
+    run = railcosim.simulate(railcosim.load_scenario("straight-80kmh", simulation={
+        "duration_s": 4.0, "settle_s": 1.0, "comfort_window_s": 3.0}))
+    before = {k: run.summary[k] for k in ("wall_s", "end_to_end_s")}
+    time.sleep(0.5)
+    caplog.clear()
+    saved = run.save(tmp_path / "saved")
+    assert {k: saved[k] for k in before} == before
+    assert json.loads((tmp_path / "saved" / "summary.json").read_text())["wall_s"] == before["wall_s"]
+    assert not [r for r in caplog.records if r.levelname == "WARNING"]

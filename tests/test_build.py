@@ -155,3 +155,16 @@ def test_non_finite_start_value_fails_the_build(project_copy, tmp_path):
     xml.write_text(xml.read_text().replace('start="0.064"', 'start="NaN"'))
     with pytest.raises(BuildError, match="start value 'NaN' of 'bagVolume' is not a finite number"):
         build_unit("AirSpring", tmp_path / "out", scenario_defaults=False)
+
+
+def test_a_bad_value_in_a_units_default_scenario_is_an_input_error_with_its_line(project_copy, tmp_path, capsys):
+    from railcosim.cli import main
+
+    toml = project_copy / "scenarios" / "airspring-normal.toml"
+    lines = toml.read_text().splitlines()
+    number = next(k for k, line in enumerate(lines, 1) if line.startswith("reservoirVolume = "))
+    lines[number - 1] = "reservoirVolume = 40.0   # litres meant"
+    toml.write_text("\n".join(lines) + "\n")
+    assert main(["build", "AirSpring", "--out", str(tmp_path / "out")]) == 2  # the user's input, not a failed run
+    err = capsys.readouterr().err
+    assert f"airspring-normal.toml:{number}: air_spring.reservoirVolume" in err and 'write "40 L"' in err

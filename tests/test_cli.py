@@ -83,7 +83,7 @@ def test_python_dash_m_railcosim_is_the_command():
 def test_a_scheduler_without_dask_says_what_to_install(monkeypatch, tmp_path):
     import sys
 
-    from railcosim.optimize.evaluation import Evaluator
+    from railcosim.optimization.evaluation import Evaluator
     from railcosim.common.paths import scenarios_dir
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if it were not installed

@@ -21,7 +21,7 @@ LAYERS = [
     ("cosim",),                 # the master, its C kernel, the monolithic reference
     ("scenario",),              # scenario files and the effects catalogue they may name
     ("airspring", "vehicle"),   # the air spring's rig and calibration; the car, its track, contact and runs
-    ("optimize",),              # the GA and its evaluations
+    ("optimization",),          # the GA and its evaluations
     ("measure",),               # records, comparison, diagnosis
     ("cli", "__init__", "__main__", "api"),  # the commands and the public API over all of it
 ]
@@ -150,3 +150,14 @@ def test_the_readme_table_names_every_subpackage_and_module():
         row = next((line for line in readme.splitlines() if line.startswith(f"| `  {parts[1]}/` |")), None)
         assert row is not None, f"README.md has no row for railcosim.{parts[1]}"
         assert f"`{parts[2]}" in row, f"README.md's row for {parts[1]}/ does not name {parts[2]}"
+
+
+def test_the_one_dependency_made_at_run_time_is_the_declared_one():
+    """fmi/build.py names the TrackContact unit's source generator by its module path (a plug-in entry): the one
+    dependency of a layer on a higher one, made at run time, which the import checks above cannot see. A new such
+    entry must be added here on purpose."""
+    from railcosim.fmi.build import GENERATORS
+
+    assert GENERATORS == {"TrackContact": "railcosim.vehicle.contact.unit_table:generated_sources"}
+    text = "\n".join(p.read_text() for p in PACKAGE.rglob("*.py"))
+    assert text.count("import_module(") == 1  # the generator's, in fmi/build.py

@@ -175,7 +175,7 @@ def test_no_c_compiler_is_said_once_as_a_warning(tmp_path, monkeypatch, caplog):
 def test_importing_the_package_configures_no_logging():
     code = """
 import logging, sys
-import railcosim, railcosim.cli, railcosim.vehicle.simulate, railcosim.measure.diagnose, railcosim.optimize.ga
+import railcosim, railcosim.cli, railcosim.vehicle.simulate, railcosim.measure.diagnose, railcosim.optimization.ga
 root, ours = logging.getLogger(), logging.getLogger("railcosim")
 assert root.handlers == [] and root.level == logging.WARNING, (root.handlers, root.level)
 assert [type(h) for h in ours.handlers] == [logging.NullHandler] and ours.level == logging.NOTSET and ours.propagate

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.optimize.genome import decode, encode
-from railcosim.optimize.ga import GAConfig, fitness_of, next_generation, run_ga
+from railcosim.optimization.genome import decode, encode
+from railcosim.optimization.ga import GAConfig, fitness_of, next_generation, run_ga
 
 
 def test_decoding_matches_the_paper_table_11():
@@ -74,7 +74,7 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path):
         import os, sys
         sys.path.insert(0, {str(os.path.dirname(__file__))!r})
         from test_optimize import surrogate
-        from railcosim.optimize.ga import GAConfig, run_ga
+        from railcosim.optimization.ga import GAConfig, run_ga
         kill_after = int(sys.argv[2])
         def progress(generation, record):
             if generation == kill_after:
@@ -93,7 +93,7 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path):
 
 
 def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):
-    from railcosim.optimize.ga import CheckpointError
+    from railcosim.optimization.ga import CheckpointError
 
     run_ga(GAConfig(generations=2, seed=5), tmp_path, surrogate)
     with pytest.raises(CheckpointError, match="another run"):
@@ -104,7 +104,7 @@ SHORT = ["simulation.duration_s=7.0", "simulation.settle_s=2.0"]
 
 
 def _units_written_here() -> list[list[str]]:
-    from railcosim.optimize import evaluation
+    from railcosim.optimization import evaluation
 
     return [[str(p) for p in files.values()] for files in evaluation._WRITTEN.values()]
 
@@ -112,7 +112,7 @@ def _units_written_here() -> list[list[str]]:
 def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cached(tmp_path):
     from distributed import Client, LocalCluster
 
-    from railcosim.optimize.evaluation import Evaluator, FitnessCache, context_key
+    from railcosim.optimization.evaluation import Evaluator, FitnessCache, context_key
     from railcosim.common.paths import build_dir, scenarios_dir
 
     scenario = scenarios_dir() / "straight-80kmh.toml"
@@ -137,7 +137,7 @@ def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cache
 
 
 def test_a_failing_evaluation_is_recorded_not_fatal(tmp_path):
-    from railcosim.optimize.evaluation import Evaluator
+    from railcosim.optimization.evaluation import Evaluator
     from railcosim.common.paths import scenarios_dir
 
     # an integrator step too long for the fastest mode of Table 10's set 6 (80 mm, 0.4 m, 10 L), not for the
@@ -151,7 +151,7 @@ def test_a_failing_evaluation_is_recorded_not_fatal(tmp_path):
 
 
 def test_pareto_front_keeps_only_the_sets_nothing_beats(tmp_path):
-    from railcosim.optimize.ga import pareto_front, run_pareto
+    from railcosim.optimization.ga import pareto_front, run_pareto
 
     results = {encode(40, 220, 40): {"wz": 3.1}, encode(40, 220, 80): {"wz": 2.9}, encode(40, 220, 100): {"wz": 3.0},
                encode(40, 220, 20): {"wz": 3.3}}
@@ -187,7 +187,7 @@ def test_a_crashing_evaluation_is_recorded_not_fatal(tmp_path):
 
     from foreign import C_DIR
     from railcosim.fmi.build import ensure_unit, fmi_include_dir
-    from railcosim.optimize.evaluation import Evaluator
+    from railcosim.optimization.evaluation import Evaluator
     from railcosim.common.paths import scenarios_dir
 
     lib = tmp_path / "Carbody.so"
@@ -209,7 +209,7 @@ def test_a_crashing_evaluation_is_recorded_not_fatal(tmp_path):
 
 def test_the_cache_key_follows_a_swapped_units_content(tmp_path):
     from railcosim.fmi.build import ensure_unit
-    from railcosim.optimize.evaluation import context_key
+    from railcosim.optimization.evaluation import context_key
     from railcosim.common.paths import scenarios_dir
 
     fmu = tmp_path / "MyCarbody.fmu"

@@ -2,7 +2,8 @@
 (docs/api.md). The command line is a thin layer over these functions.
 
 Each function takes a `Scenario` (from `load_scenario`), a scenario file, or the name of a shipped scenario
-(``"straight-80kmh"``). Those that run for minutes or hours and checkpoint (`optimize`, `diagnose`) need an output
+(``"straight-80kmh"``); `optimize` takes a file or a name only, since its workers load the scenario themselves
+(give its changes as *overrides*). Those that run for minutes or hours and checkpoint (`optimize`, `diagnose`) need an output
 folder; the others write one only when given *out*, and their results have a ``save(folder)``.
 """
 
@@ -16,8 +17,8 @@ from railcosim.airspring.rig import RigRun, rig_scenario
 from railcosim.fmi.build import build_unit as _build_unit
 from railcosim.fmi.units import Unit
 from railcosim.measure.compare import ComparisonRun, compare_records
-from railcosim.optimize.ga import GAConfig
-from railcosim.optimize.run import GARun, optimize_scenario
+from railcosim.optimization.ga import GAConfig
+from railcosim.optimization.run import GARun, optimize_scenario
 from railcosim.scenario.files import Scenario, ScenarioError, load_scenario as _load_scenario, shipped_scenarios
 from railcosim.vehicle.simulate import Simulation, simulate_scenario
 
@@ -101,6 +102,9 @@ def optimize(scenario: PathLike, out: PathLike, config: GAConfig | None = None, 
     ``.export(path)`` for the tuned AirSpring unit. *workers*: local processes; *scheduler*: a Dask scheduler's
     address or ``distributed.Client``.
     """
+    if isinstance(scenario, Scenario):
+        raise TypeError("optimize takes the scenario's file or name, since its workers load it themselves; give its "
+                        "changes as overrides=['KEY=VALUE', ...]")
     return optimize_scenario(scenario, out, config, overrides=overrides, workers=workers, scheduler=scheduler,
                              resume=resume, pareto_volumes=pareto_volumes, show_progress=progress)
 
@@ -155,7 +159,7 @@ def diagnose(scenario: Scenario | PathLike, records: Sequence[PathLike], out: Pa
 
 def build_unit(name: str, out: PathLike | None = None, start_values: dict[str, Any] | None = None, *,
                fmu_name: str | None = None) -> Path:
-    """Build unit *name* (``AirSpring``, ``Bogie``, ``Carbody``, ``TrackContact``) as an FMI 2.0 Co-Simulation FMU
+    """Build unit *name* (``AirSpring``, ``Bogie``, ``Carbody``, ``TrackContact``, ``Track``) as an FMI 2.0 CS FMU
     into *out* (default: ``fmus/`` in the build folder), with *start_values* as its defaults (modelDescription
     names, SI units: ``build_unit("AirSpring", ".", {"reservoirVolume": 0.06})``) over those of its default
     scenario. Returns the FMU's path. Load it with ``Unit.open``, or in any FMI tool."""

@@ -271,7 +271,7 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from railcosim.api import optimize
-    from railcosim.optimize.ga import GAConfig
+    from railcosim.optimization.ga import GAConfig
 
     config = GAConfig(population=args.population, generations=args.generations, seed=args.seed,
                       crossover_rate=args.crossover_rate, mutation_rate=args.mutation_rate,
@@ -296,7 +296,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare_sets(args: argparse.Namespace) -> int:
-    from railcosim.optimize.compare_sets import PAPER_SETS, compare_sets, sets_from_ga
+    from railcosim.optimization.compare_sets import PAPER_SETS, compare_sets, sets_from_ga
 
     sets = list(PAPER_SETS)
     if args.ga_summary:
@@ -626,15 +626,15 @@ INPUT_ERROR, RUN_FAILED = 2, 1  # exit codes (README): 0 success, 1 a run that f
 
 def _errors() -> tuple[tuple, tuple]:
     """The project's own errors: (input errors, run failures)."""
-    from railcosim.fmi.build import BuildError, UnknownUnit
+    from railcosim.fmi.build import BuildError, DefaultsError, UnknownUnit
     from railcosim.cosim.master import SimulationError
     from railcosim.measure.records import MeasurementError
-    from railcosim.optimize.ga import CheckpointError
+    from railcosim.optimization.ga import CheckpointError
     from railcosim.common.results import OutputError
     from railcosim.scenario.files import ScenarioError
     from railcosim.fmi.units import UnitError
 
-    return ((ScenarioError, MeasurementError, OutputError, CheckpointError, UnknownUnit),
+    return ((ScenarioError, MeasurementError, OutputError, CheckpointError, UnknownUnit, DefaultsError),
             (SimulationError, UnitError, BuildError))
 
 

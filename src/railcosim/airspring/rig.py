@@ -243,11 +243,12 @@ def run_title(scenario, parameters: dict) -> str:
     """The scenario's title, or, where the command line changed its air spring, the set that ran and what was
     changed (a title that names a set must not label another one)."""
     title = scenario.get("title", scenario.path.stem)
-    changed = sorted(k.split(".", 1)[1] for k, origin in scenario.origins.items()
-                     if origin == "--set" and k.startswith("air_spring."))
-    if not changed:
+    given = {k.split(".", 1)[1]: origin for k, origin in scenario.origins.items()
+             if isinstance(origin, str) and k.startswith("air_spring.")}  # --set, or load_scenario() in Python
+    if not given:
         return title
-    return f"Air spring, {set_label(parameters)} ({', '.join(changed)} set on the command line)"
+    where = "on the command line" if set(given.values()) == {"--set"} else "in the call"
+    return f"Air spring, {set_label(parameters)} ({', '.join(sorted(given))} set {where})"
 
 
 def calculated_parameters(fmu: str | Path, parameters: dict) -> dict[str, float]:

@@ -72,6 +72,10 @@ class BuildError(Exception):
     """A unit could not be built; the message names the file and what is wrong."""
 
 
+class DefaultsError(BuildError):
+    """A unit's default scenario (DEFAULT_SCENARIOS) that cannot be used: an input error, naming file and line."""
+
+
 class UnknownUnit(BuildError):
     """A unit name that is none of the project's units (an input error, not a failed build)."""
 
@@ -603,18 +607,31 @@ def default_start_values(name: str) -> dict[str, object]:
 @functools.lru_cache(maxsize=8)
 def _default_table(path: str, size: int, mtime_ns: int, section: str, name: str) -> tuple[tuple[str, object], ...]:
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        text = Path(path).read_text(encoding="utf-8")
+        data = tomllib.loads(text)
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
-        raise BuildError(f"{path}: the default scenario of unit {name} cannot be read: {e}") from None
+        raise DefaultsError(f"{path}: the default scenario of unit {name} cannot be read: {e}") from None
     if "extends" in data:
-        raise BuildError(f"{path}: the default scenario of unit {name} must not extend another file")
+        raise DefaultsError(f"{path}: the default scenario of unit {name} must not extend another file")
     values = []
     for key, value in (data.get(section) or {}).items():
         try:
             values.append((key, parameter_value(name, key, value)))
         except ValueError as e:
-            raise BuildError(f"{path}: {section}.{key}: {e}") from None
+            raise DefaultsError(f"{path}{_line_of_key(text, section, key)}: {section}.{key}: {e}") from None
     return tuple(values)
+
+
+def _line_of_key(text: str, section: str, key: str) -> str:
+    """``:LINE`` of *key* in the table *section* of a TOML text, or "" if not found."""
+    inside = False
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if stripped.startswith("["):
+            inside = stripped.strip("[] ") == section
+        elif inside and re.match(rf'("{re.escape(key)}"|{re.escape(key)})\s*=', stripped):
+            return f":{number}"
+    return ""
 
 
 def build_unit(name: str, out_dir: str | Path | None = None, start_values: dict[str, object] | None = None,

@@ -497,7 +497,7 @@ def _cells_job(job, fmus=None):
 
 def _on_worker(fn, job, files: dict[str, bytes]):
     """*fn*(job) on a Dask worker, with the units shipped to it as bytes (written there once per process)."""
-    from railcosim.optimize.evaluation import _written
+    from railcosim.optimization.evaluation import _written
 
     return fn(job, _written(files))
 
@@ -519,7 +519,7 @@ class _Runs:
         except ImportError:
             raise RuntimeError("a Dask scheduler needs Dask's distributed package: pip install 'railcosim[dask]'") \
                 from None
-        from railcosim.optimize.evaluation import unit_files
+        from railcosim.optimization.evaluation import unit_files
         from railcosim.vehicle.car import UNIT_TABLES
 
         self.client = scheduler if isinstance(scheduler, Client) else Client(scheduler)

@@ -118,7 +118,7 @@ def _map_error(scenario, dotted: str, message: str):
     parts = dotted.split(".")
     for n in range(len(parts), 0, -1):
         where = scenario.where(".".join(parts[:n]))
-        if where == "--set" or re.search(r":\d+$", where):
+        if where in ("--set", "load_scenario()") or re.search(r":\d+$", where):
             rest = ".".join(parts[n:])
             return scenario.error(".".join(parts[:n]), f"{rest}: {message}" if rest else message)
     return scenario.error(dotted, message)

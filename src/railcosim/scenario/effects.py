@@ -286,7 +286,7 @@ def apply_effects(scenario) -> None:
 
 def _origin_file(scenario, dotted: str):
     origin = scenario.origins.get(dotted)
-    return origin if origin == "--set" or origin is None else str(origin[0])
+    return origin if isinstance(origin, str) or origin is None else str(origin[0])
 
 
 def _same(a: Any, b: Any) -> bool:

@@ -72,7 +72,8 @@ class Scenario:
     path: Path
     data: dict[str, Any]
     text: str
-    # where each top-level table or key came from: the file that set it (its path and text), or "--set"
+    # where each top-level table or key came from: the file that set it (its path and text), or "--set", or
+    # "load_scenario()" (a value given in Python)
     origins: dict[str, tuple[Path, str] | str] = field(default_factory=dict)
     # the data as written, before the [effects] were merged into the units' tables (effects.apply_effects)
     base_data: dict[str, Any] | None = None
@@ -262,7 +263,7 @@ def _leaves(values: dict, prefix: tuple[str, ...] = ()) -> list[tuple[list[str],
     parameters) is walked too, so ``{"air_spring": {"pipeLength": 3.0}}`` sets one key, not the whole table."""
     out = []
     for k, v in values.items():
-        if isinstance(v, dict) and v:
+        if isinstance(v, dict):  # a table: its keys (an empty one changes nothing)
             out += _leaves(v, (*prefix, str(k)))
         else:
             out.append(([*prefix, str(k)], v))

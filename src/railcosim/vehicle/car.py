@@ -114,7 +114,7 @@ def swaps_of(scenario: Scenario) -> dict[str, Swap]:
         if not isinstance(parameters, dict):
             raise scenario.error(f"{where}.parameters", f"expected a table, got {parameters!r}")
         origin = scenario.origins.get(f"{where}.fmu") or scenario.origins.get(where)
-        base = Path.cwd() if origin == "--set" or origin is None else Path(origin[0]).parent
+        base = Path.cwd() if isinstance(origin, str) or origin is None else Path(origin[0]).parent
         fmu = scenario_file(scenario, f"{where}.fmu", base, str(spec["fmu"]))
         swaps[name] = Swap(fmu, dict(parameters))
     return swaps

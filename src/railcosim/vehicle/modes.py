@@ -22,6 +22,8 @@ Units: SI inside, km/h for speeds on the command line and in the summary, Hz for
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -80,6 +82,10 @@ def with_car(scenario, speed_kmh: float | None, work):
         raise ValueError(f"the car's modes come from the monolithic build of its own units' physics; the scenario "
                          f"swaps {name} for {swap.fmu}, which cannot go in (run without the swap)")
     s = settings_of(scenario)
+    if scenario.get("track.as_unit", False):  # the design track comes from the master's source, as always here
+        data = copy.deepcopy(scenario.data)
+        data["track"].pop("as_unit")
+        scenario = dataclasses.replace(scenario, data=data)
     vehicle = vehicle_system(scenario, 1.0, design_track(s.speed_kmh / 3.6 + 200.0))
     if speed_kmh is not None:
         if not 0.0 < float(speed_kmh) <= MAX_LINEAR_KMH:

@@ -5,8 +5,8 @@ Sperling index along the route as in Fig. 36), ``report.html`` and, last, ``summ
 run is complete): ``wz_vertical_mean``, ``wz_lateral_mean`` (the mean over the route and over the scenario's
 ``simulation.comfort_sensors``, by default the three floor sensors), per-sensor values, ``simulated_s``, ``wall_s``, the static check of the wheel loads, and ``safety``
 (safety.py: dQ/Q0, lift-off, Y/Q against Nadal's limit and its 2 m sliding mean, per wheel and overall; the time
-series get each wheel's ``dQ/Q0`` and ``Y/Q``). A run that lifts a wheel off or exceeds Nadal's limit says so on
-stderr, and still writes its results.
+series get each wheel's ``dQ/Q0`` and ``Y/Q``). A run that lifts a wheel off or exceeds Nadal's limit says so as a
+warning of the ``railcosim`` logger (the command prints it on stderr), and still writes its results.
 """
 
 from __future__ import annotations
@@ -204,10 +204,14 @@ class Simulation:
     def save(self, out_dir: str | Path) -> dict:
         """Write the run's results into *out_dir*, complete or not at all, as ``railcosim simulate`` does:
         ``timeseries.csv``, the plots, ``report.html`` and, last, ``summary.json``. Returns the summary."""
-        self.summary = self._write(Path(out_dir), artifacts=True, command_started=None)
+        # the run's own times, not the time since it (the figures' and files' seconds are this call's); its
+        # warnings were said when it ran
+        frozen = {k: self.summary[k] for k in RUN_TIMES if k in self.summary}
+        self.summary = self._write(Path(out_dir), artifacts=True, command_started=None, frozen=frozen, warn=False)
         return self.summary
 
-    def _write(self, out_dir: Path, artifacts: bool, command_started: float | None) -> dict:
+    def _write(self, out_dir: Path, artifacts: bool, command_started: float | None, frozen: dict | None = None,
+               warn: bool = True) -> dict:
         s, result, phases = self.settings, self._result, dict(self._phases)
         # everything goes to out_dir.partial and replaces out_dir when complete (results.ResultFolder)
         results = ResultFolder(out_dir, quiet=True)
@@ -222,11 +226,11 @@ class Simulation:
                 write_json(folder / "failure.json", {"error": str(self.failure),
                                                      "simulated_s": float(result.time[-1]), "safety": safe})
                 results.commit()
-                if artifacts:
+                if artifacts and warn:
                     _print_warnings(safe)
                 raise self.failure
             return _finish(self._about, s, result, self._vehicle, folder, artifacts, self._monolithic_substeps,
-                           self._started, self._timing, command_started, phases)
+                           self._started, self._timing, command_started, phases, frozen, warn)
 
 
 def simulate_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str | Path | None = None, *,
@@ -291,8 +295,12 @@ def simulate_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str |
     return simulation
 
 
+RUN_TIMES = ("wall_s", "end_to_end_s", "realtime_factor_end_to_end")  # what the run took, start to end
+
+
 def _finish(about, s, result, vehicle, out_dir: Path | None, artifacts: bool, monolithic_substeps, started: float,
-            times: tuple, command_started: float | None, phases: dict) -> dict:
+            times: tuple, command_started: float | None, phases: dict, frozen: dict | None = None,
+            warn: bool = True) -> dict:
     loop_s, unit_s, stepping_s, by_unit = times
     summary = _evaluate(about, s, result, vehicle, out_dir, artifacts, phases)
     summary["engine"] = f"monolithic, RK4 at {s.macro_step_s / monolithic_substeps:g} s" if monolithic_substeps \
@@ -313,15 +321,16 @@ def _finish(about, s, result, vehicle, out_dir: Path | None, artifacts: bool, mo
     # the call's wall time)
     summary["end_to_end_s"] = time.perf_counter() - (command_started or started)
     summary["realtime_factor_end_to_end"] = s.duration_s / summary["end_to_end_s"]
+    summary.update(frozen or {})
     if out_dir is not None:
         write_json(out_dir / "summary.json", summary)
-    if artifacts:  # a run of the car for its results (not a GA evaluation): say where it left the physical range
+    if artifacts and warn:  # a run of the car for its results (not a GA evaluation): where it left the range
         _print_warnings(summary.get("safety"))
     return summary
 
 
 def _print_warnings(block: dict | None) -> None:
-    """The safety block's warnings on stderr, one line each, as the command's other notes."""
+    """The safety block's warnings, one each, as warnings of the railcosim logger (the command prints them)."""
     for text in (block or {}).get("warnings", []):
         log.warning(text)
 

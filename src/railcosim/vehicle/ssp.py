@@ -1,18 +1,18 @@
 """The car as an SSP 1.0 package (System Structure and Parameterization): written from a scenario, and run directly.
 
 ``export_ssp(scenario, out)`` writes ``SystemStructure.ssd`` (every unit instance as a component with its
-connectors, SI units and parameter bindings; every connection; the units' definitions; the run's settings) and,
-under ``resources/``, each FMU once and the track's irregularities. It is validated against the SSP 1.0 schemas that
-fmpy ships before it is written.
+connectors, SI units and parameter bindings; every connection; the units' definitions; the run's settings, in the
+DefaultExperiment) and, under ``resources/``, each FMU once. It is validated against the SSP 1.0 schemas that fmpy
+ships before it is written.
 
 ``read_ssp(path)`` reads a package, ours or another tool's (through fmpy's reader, which validates it), into the
 master's system. A package of another tool holds FMU components only; it runs with the master's defaults (1 ms
 macro step, Gauss-Seidel in document order) up to its DefaultExperiment's stop time.
 
-The track is the one part that is not an FMU: a component of type ``application/x-railcosim-track`` whose source
-is the irregularities along the track (``resources/track.csv``, the format of ``track.read_track_csv``) and whose
-parameters place the wheelsets on it (speed, start, offsets, fade-in). Another tool loads the rest of the car and
-must feed the wheelsets' ``track.*`` inputs itself (docs/units.md).
+The car is FMUs only: the track is the Track unit (``vehicle/track_unit.py``), which carries the irregularities in
+its own resources and whose parameters place the wheelsets on it, so another SSP engine runs the whole car
+(docs/integration.md). Packages written before it, with a track component of type ``application/x-railcosim-track``
+and ``resources/track.csv``, are still read.
 """
 
 from __future__ import annotations

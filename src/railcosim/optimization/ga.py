@@ -21,7 +21,7 @@ from typing import Callable
 
 import numpy as np
 
-from railcosim.optimize.genome import BITS, TABLE_10, decode, encode
+from railcosim.optimization.genome import BITS, TABLE_10, decode, encode
 from railcosim.common.results import write_json
 
 __all__ = ["GAConfig", "run_ga", "run_pareto", "pareto_front", "fitness_of", "CheckpointError", "check_resume"]

@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from railcosim.optimize.genome import decode
+from railcosim.optimization.genome import decode
 
 __all__ = ["evaluate", "FitnessCache", "context_key", "Evaluator", "unit_files"]
 
@@ -78,15 +78,15 @@ def context_key(scenario_path: str | Path, overrides: list[str]) -> str:
     for k in GA_KEYS:
         data.get("air_spring", {}).pop(k, None)
     h = hashlib.sha256(json.dumps(data, sort_keys=True).encode())
-    for unit in ("AirSpring", "Bogie", "Carbody", "TrackContact"):
+    for unit in ("AirSpring", "Bogie", "Carbody", "TrackContact", "Track"):
         h.update(_inputs_digest(unit, default_start_values(unit)).encode())
     from railcosim.vehicle.car import swaps_of
 
     for name, swap in sorted(swaps_of(scenario).items()):  # a swapped unit by its content, not only its path
         h.update(name.encode() + b"\0" + hashlib.sha256(swap.fmu.read_bytes()).digest())
     package = Path(__file__).parents[1]
-    for module in ("vehicle/car.py", "vehicle/simulate.py", "comfort/sperling.py", "vehicle/track.py",
-                   "cosim/master.py", "cosim/kernel.c"):
+    for module in ("vehicle/car.py", "vehicle/settings.py", "vehicle/simulate.py", "vehicle/track_unit.py",
+                   "comfort/sperling.py", "vehicle/track.py", "cosim/master.py", "cosim/kernel.c"):
         h.update((package / module).read_bytes())
     return h.hexdigest()
 

@@ -9,7 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
-from railcosim.optimize.ga import GAConfig
+from railcosim.optimization.ga import GAConfig
 
 __all__ = ["GARun", "optimize_scenario"]
 
@@ -36,7 +36,7 @@ class GARun:
     @property
     def best(self):
         """The best air suspension set (`genome.AirSuspensionSet`: diameter, length, volume)."""
-        from railcosim.optimize.genome import decode
+        from railcosim.optimization.genome import decode
 
         return decode(self.summary["best_genome"])
 
@@ -61,8 +61,8 @@ def optimize_scenario(scenario: str | Path, out_dir: str | Path, config: GAConfi
 
     from railcosim.common.paths import build_dir
     from railcosim.common.plots import plot_ga
-    from railcosim.optimize.evaluation import Evaluator, FitnessCache, context_key
-    from railcosim.optimize.ga import check_resume, run_ga, run_pareto
+    from railcosim.optimization.evaluation import Evaluator, FitnessCache, context_key
+    from railcosim.optimization.ga import check_resume, run_ga, run_pareto
     from railcosim.scenario.files import load_scenario
 
     overrides = list(overrides)
