@@ -303,10 +303,14 @@ class RigRun:
     def save(self, out_dir: str | Path) -> dict:
         """Write ``rig.csv``, one PNG per direction and ``summary.json`` into *out_dir*, in place of its previous
         result when complete, as ``railcosim rig`` does. Returns the summary."""
+        return self._save(out_dir, self.summary.get("wall_s"))  # the run's own time, not the time since it
+
+    def _save(self, out_dir: str | Path, wall_s: float | None) -> dict:
         from railcosim.common.results import ResultFolder
 
         with ResultFolder(Path(out_dir), quiet=True) as folder:
-            self.summary = _write_rig(self._scenario, self._job, self._fmu, self.curves, folder, self._started)
+            self.summary = _write_rig(self._scenario, self._job, self._fmu, self.curves, folder, self._started,
+                                      wall_s)
         return self.summary
 
 
@@ -335,11 +339,12 @@ def rig_scenario(scenario, out_dir: str | Path | None = None, *, fmu: str | Path
                 curves.append(frequency_response(fmu, params, settings, label=label, progress=bar.update))
     run = RigRun(curves, _rig_summary(scenario, job, fmu, curves, started, plots=[]), scenario, job, fmu, started)
     if out_dir is not None:
-        run.save(out_dir)
+        run._save(out_dir, None)  # the command's time: the run and its files
     return run
 
 
-def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, started: float) -> dict:
+def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, started: float,
+               wall_s: float | None = None) -> dict:
     import csv
     import io
 
@@ -365,6 +370,8 @@ def _write_rig(scenario, job: RigJob, fmu: Path, curves: list, out_dir: Path, st
         plots.append(plot_loops(these, job.loop_frequency, out_dir / f"rig_{settings.direction}_loop.png",
                                 title).name)
     summary = _rig_summary(scenario, job, fmu, curves, started, plots)
+    if wall_s is not None:
+        summary["wall_s"] = wall_s
     write_json(out_dir / "summary.json", summary)
     return summary
 
