@@ -123,3 +123,58 @@ def test_a_package_entry_outside_its_folder_is_refused(tmp_path):
     with pytest.raises(SspError, match="outside the package folder"):
         read_ssp(hostile)
     assert not (tmp_path.parent / "escaped.txt").exists()
+
+
+def test_a_package_with_the_old_track_component_still_runs(tmp_path):
+    """Packages written before the Track unit held the track as a component of type application/x-railcosim-track
+    with resources/track.csv; such a package, made here from a new one, runs as the TOML car with the master's own
+    track source, bit for bit."""
+    import io
+
+    from railcosim.vehicle.ssp import NS, TRACK_TYPE
+    from railcosim.vehicle.track_unit import WHEELSETS
+
+    scenario = load_scenario(scenarios_dir() / "straight-80kmh.toml", SHORT)
+    new = export_ssp(scenario, tmp_path / "new.ssp")
+    with zipfile.ZipFile(new) as zf:
+        entries = {n: zf.read(n) for n in zf.namelist()}
+    root = etree.fromstring(entries.pop("SystemStructure.ssd"))
+    track = root.find(".//ssd:Component[@name='track']", NS)
+    with zipfile.ZipFile(io.BytesIO(entries.pop(track.get("source")))) as fmu:
+        csv = fmu.read("resources/track.csv")
+    values = {p.get("name"): float(p.find("ssv:Real", NS).get("value"))
+              for p in track.iterfind(".//ssv:Parameter", NS)}
+    rows = [line for line in csv.decode().splitlines() if line and not line.startswith("#")]
+    ds = float(rows[2].split(",")[0]) - float(rows[1].split(",")[0])
+    old = {"speed": values["speed"], "start": values["start"], "ramp": values["ramp"], "ds": ds,
+           **{f"offset.{key}": values[f"wheelset[{k}].offset"] for k, key in enumerate(WHEELSETS, 1)}}
+    track.set("type", TRACK_TYPE)
+    track.set("source", "resources/track.csv")
+    for p in track.iterfind(".//ssv:Parameter", NS):
+        p.getparent().remove(p)
+    parameters = track.find(".//ssv:Parameters", NS)
+    for name, value in old.items():
+        etree.SubElement(etree.SubElement(parameters, f"{{{NS['ssv']}}}Parameter", name=name),
+                         f"{{{NS['ssv']}}}Real", value=repr(value))
+    def old_name(name: str) -> str:  # wheelset[k].q -> <key>.q, the old component's signal names
+        k, _, q = name.partition("].")
+        return f"{WHEELSETS[int(k.split('[')[1]) - 1]}.{q}"
+
+    for c in list(track.find("ssd:Connectors", NS)):
+        if c.get("kind") == "parameter":
+            track.find("ssd:Connectors", NS).remove(c)
+        else:
+            c.set("name", old_name(c.get("name")))
+    for c in root.iterfind(".//ssd:Connection[@startElement='track']", NS):
+        c.set("startConnector", old_name(c.get("startConnector")))
+    assert validate_ssd(root) == []
+    package = tmp_path / "old.ssp"
+    with zipfile.ZipFile(package, "w") as zf:
+        zf.writestr("SystemStructure.ssd", etree.tostring(root, xml_declaration=True, encoding="UTF-8"))
+        zf.writestr("resources/track.csv", csv)
+        for name, data in entries.items():
+            zf.writestr(name, data)
+    from_old = run_ssp(package, tmp_path / "old", show_progress=False)
+    from_toml = run_scenario(scenario, tmp_path / "toml", show_progress=False)
+    assert from_old["wz_vertical_mean"] == from_toml["wz_vertical_mean"]
+    assert from_old["wz_lateral_mean"] == from_toml["wz_lateral_mean"]
