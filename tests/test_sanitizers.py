@@ -88,7 +88,9 @@ def _driver_command(cc: str, flags: list[str], src: Path, exe: Path, driver: Pat
 
 
 def test_there_are_units() -> None:
-    assert UNITS, "railcosim.fmi.build.unit_names() found no unit: the tests below would all be skipped"
+    """The tests below run on every unit the build finds: it must find the project's five, or they would pass on
+    fewer."""
+    assert set(UNITS) == {"AirSpring", "Bogie", "Carbody", "Track", "TrackContact"}, UNITS
 
 
 def sanitized_driver(unit: str, tmp_path: Path, driver: Path = DRIVER) -> tuple[Path, dict[str, str]]:

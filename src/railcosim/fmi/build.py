@@ -43,6 +43,7 @@ else:  # pragma: no cover
 
 from railcosim.common.paths import build_dir, fmus_dir, model_description_dir, scenarios_dir
 from railcosim.common.quantities import QuantityError, to_si
+from railcosim.common.toml_text import line_of
 
 __all__ = [
     "BuildError", "Variable", "UnitDescription", "read_unit", "unit_names", "generate_header", "write_sources",
@@ -618,20 +619,9 @@ def _default_table(path: str, size: int, mtime_ns: int, section: str, name: str)
         try:
             values.append((key, parameter_value(name, key, value)))
         except ValueError as e:
-            raise DefaultsError(f"{path}{_line_of_key(text, section, key)}: {section}.{key}: {e}") from None
+            line = line_of(text, [section, key])
+            raise DefaultsError(f"{path}{f':{line}' if line else ''}: {section}.{key}: {e}") from None
     return tuple(values)
-
-
-def _line_of_key(text: str, section: str, key: str) -> str:
-    """``:LINE`` of *key* in the table *section* of a TOML text, or "" if not found."""
-    inside = False
-    for number, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if stripped.startswith("["):
-            inside = stripped.strip("[] ") == section
-        elif inside and re.match(rf'("{re.escape(key)}"|{re.escape(key)})\s*=', stripped):
-            return f":{number}"
-    return ""
 
 
 def build_unit(name: str, out_dir: str | Path | None = None, start_values: dict[str, object] | None = None,

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import copy
 import difflib
-import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from railcosim.common.paths import scenarios_dir
+from railcosim.common.toml_text import line_of
 from railcosim.fmi.build import parameter_value
 from railcosim.scenario.effects import apply_effects
 
@@ -92,32 +93,11 @@ class Scenario:
         if isinstance(origin, str):  # --set, or a value given in Python
             return origin
         path, text = origin
-        line = _line_of(text, dotted)
+        line = line_of(text, dotted.split("."))
         return f"{path}:{line}" if line else str(path)
 
     def error(self, dotted: str, message: str) -> ScenarioError:
         return ScenarioError(f"{self.where(dotted)}: {dotted}: {message}")
-
-
-def _line_of(text: str, dotted: str) -> int | None:
-    """The line that sets *dotted*: the last key part within its table, or a table header naming it."""
-    parts = dotted.split(".")
-    table, key = parts[:-1], parts[-1]
-    current: list[str] = []
-    found = None
-    key_re = re.compile(r'^\s*("?)' + re.escape(key) + r'\1\s*=')
-    for n, line in enumerate(text.splitlines(), start=1):
-        header = re.match(r"^\s*\[+\s*([^\]]+?)\s*\]+", line)
-        if header:
-            current = [p.strip().strip('"') for p in header.group(1).split(".")]
-            if current == parts:
-                found = found or n
-            continue
-        if current == table and key_re.match(line):
-            return n
-        if not table and not current and key_re.match(line):
-            return n
-    return found
 
 
 def _merge(base: dict, over: dict) -> dict:
@@ -244,14 +224,10 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, values: 
 
 def shipped_scenarios() -> list[str]:
     """The names of the scenarios that come with the package (``scenarios/`` of the clone or the wheel)."""
-    from railcosim.common.paths import scenarios_dir
-
     return sorted(p.stem for p in scenarios_dir().glob("*.toml"))
 
 
 def _shipped(name: str) -> Path | None:
-    from railcosim.common.paths import scenarios_dir
-
     for candidate in (name, f"{name}.toml"):
         if (scenarios_dir() / candidate).is_file():
             return scenarios_dir() / candidate

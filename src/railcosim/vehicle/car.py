@@ -202,7 +202,9 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
                                ramp=float(scenario.get("simulation.ramp_s", 2.0)))
     sources = []
     if scenario.get("track.as_unit", False):  # the car of FMUs only: the Track unit, stepped first, feeds them
-        fmu, values, links = track_unit(track, placement)
+        from railcosim.vehicle.track_unit import track_component
+
+        fmu, values, links = track_component(track, placement)
         components.insert(0, Component("track", fmu, values))
         connections += [Connection(f"track.{output}", f"wheelset{key}.{port}") for output, key, port in links]
     else:  # the master's own source: the same values, computed in Python
@@ -217,25 +219,6 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
     system = System(components=components, connections=connections, sources=sources)
     return Vehicle(system=system, record=record, speed=speed, offsets=[offsets[k] for k in WHEELSETS],
                    track_source=track.source, track=track, placement=placement)
-
-
-def track_unit(track, placement: TrackPlacement) -> tuple[Path, dict, list[tuple[str, str, str]]]:
-    """The Track unit carrying *track*, kept in the build folder by the track's content (a GA's runs share one),
-    its parameters for *placement* and its connections to the wheelsets (``track_unit.track_component``)."""
-    import hashlib
-
-    from railcosim.common.paths import build_dir
-    from railcosim.vehicle.track_unit import track_connections, track_csv, track_fmu, track_parameters
-
-    from railcosim.fmi.build import _inputs_digest
-
-    values = track_parameters(placement)
-    text = track_csv(track)
-    key = hashlib.sha256(text + _inputs_digest("Track", {}).encode()).hexdigest()[:16]  # the track and the unit
-    fmu = build_dir() / "tracks" / f"Track-{key}.fmu"
-    if not fmu.is_file():
-        track_fmu(track, fmu.parent, fmu.name)
-    return fmu, values, track_connections()
 
 
 def car_record() -> list[str]:

@@ -346,15 +346,13 @@ def _track_unit(fmu: Path, parameters: dict, scratch: Path):
 
     from railcosim.vehicle.car import TrackPlacement
     from railcosim.vehicle.track import read_track_csv
-    from railcosim.vehicle.track_unit import RESOURCE, WHEELSETS, track_parameters
+    from railcosim.vehicle.track_unit import RESOURCE, placement_of, track_parameters
 
     md = read_model_description(str(fmu), validate=False)
     if md.modelName != "Track" or not (md.generationTool or "").startswith("railcosim"):
         return None
     defaults = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter" and v.start}
-    p = {**defaults, **parameters}
-    placement = TrackPlacement(speed=p["speed"], start=p["start"], ramp=p["ramp"],
-                               offsets={key: p[f"wheelset[{k}].offset"] for k, key in enumerate(WHEELSETS, 1)})
+    placement = TrackPlacement(**placement_of({**defaults, **parameters}))
     track_parameters(placement)  # in the unit's ranges
     with zipfile.ZipFile(fmu) as zf:
         scratch.mkdir(parents=True, exist_ok=True)

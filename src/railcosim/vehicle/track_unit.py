@@ -24,7 +24,7 @@ from railcosim.fmi.build import build_unit, parameter_value, read_unit
 from railcosim.vehicle.track import TrackIrregularities, write_track_csv
 
 __all__ = ["WHEELSETS", "RESOURCE", "track_csv", "track_fmu", "track_parameters", "track_connections",
-           "track_component"]
+           "track_component", "placement_of"]
 
 # the Track unit's wheelset[1..4] are the car's wheelset<bogie><axle> in this order (car.WHEELSETS)
 WHEELSETS = ("11", "12", "21", "22")
@@ -73,11 +73,31 @@ def track_connections() -> list[tuple[str, str, str]]:
     return out
 
 
-def track_component(track: TrackIrregularities, placement, out_dir: str | Path,
+def track_component(track: TrackIrregularities, placement, out_dir: str | Path | None = None,
                     fmu_name: str = "Track.fmu") -> tuple[Path, dict[str, float], list[tuple[str, str, str]]]:
-    """Everything the car needs to take its track from a unit: the Track FMU carrying *track* (in *out_dir*), its
+    """Everything the car needs to take its track from a unit: the Track FMU carrying *track* (in *out_dir*; without
+    one, kept in the build folder by the track's and the unit's content, so that a GA's runs share one), its
     parameters for *placement* (a ``car.TrackPlacement``) and the connections ``(Track output, wheelset key,
     TrackContact input)``: see `track_fmu`, `track_parameters`, `track_connections`."""
     parameters = track_parameters(placement)  # first: a bad placement builds nothing
-    return track_fmu(track, out_dir, fmu_name), parameters, track_connections()
+    if out_dir is not None:
+        return track_fmu(track, out_dir, fmu_name), parameters, track_connections()
+    import hashlib
+
+    from railcosim.common.paths import build_dir
+    from railcosim.fmi.build import _inputs_digest
+
+    text = track_csv(track)
+    key = hashlib.sha256(text + _inputs_digest("Track", {}).encode()).hexdigest()[:16]
+    fmu = build_dir() / "tracks" / f"Track-{key}.fmu"
+    if not fmu.is_file():
+        build_unit("Track", fmu.parent, resources={RESOURCE: text}, fmu_name=fmu.name)
+    return fmu, parameters, track_connections()
+
+
+def placement_of(parameters: dict[str, float]) -> dict:
+    """The fields of the ``car.TrackPlacement`` that Track parameters give (the inverse of `track_parameters`; a
+    dict, since car.py imports this module)."""
+    return {"speed": parameters["speed"], "start": parameters["start"], "ramp": parameters["ramp"],
+            "offsets": {key: parameters[f"wheelset[{k}].offset"] for k, key in enumerate(WHEELSETS, 1)}}
 
