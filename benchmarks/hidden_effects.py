@@ -5,7 +5,7 @@ claimed and the recalibrated null should name the parameter. Prints one row per 
 and null errors, the parameter findings, what was claimed, with what, the error left, and whether that is what the
 truth holds.
 
-    python benchmarks/hidden_effects.py [CASE ...] [--seeds N] [--out FILE]
+    python benchmarks/hidden_effects.py [CASE ...] [--seeds N] [--out FILE] [--keep DIR]
 
 An effect smaller than what the mismatches and the noise leave is not claimed, and should not be: the table says
 which ones are, on this car and track (docs/measurements.md).
@@ -164,6 +164,10 @@ def run_case(name: str, folder: Path, seed: int = 0) -> dict:
             "as_expected": s["claimed"] == expected and named, "seconds": time.perf_counter() - t0}
 
 
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() else "-" for c in name.lower()).strip("-")
+
+
 def main() -> int:
     from railcosim.scenario.effects import effect
 
@@ -172,13 +176,20 @@ def main() -> int:
     p.add_argument("cases", nargs="*", help=f"cases (default: all): {names}")
     p.add_argument("--seeds", type=int, default=1, help="noise realisations of each case (default 1)")
     p.add_argument("--out", type=Path, help="also write the table as Markdown here")
+    p.add_argument("--keep", type=Path, help="keep each case's records, scenarios and diagnosis in a new folder of "
+                                             "DIR (default: a temporary folder, removed)")
     args = p.parse_args()
     lines = ["| truth | seed | footprint | baseline error | null error | parameter findings | claimed | fitted | "
              "error left | as expected | s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name in args.cases or CASES:
         for seed in range(args.seeds):
-            with tempfile.TemporaryDirectory() as folder:
-                r = run_case(name, Path(folder), seed)
+            if args.keep:
+                folder = args.keep / f"{_slug(name)}-seed{seed}"
+                folder.mkdir(parents=True)  # a folder of an earlier run is not overwritten
+                r = run_case(name, folder, seed)
+            else:
+                with tempfile.TemporaryDirectory() as folder:
+                    r = run_case(name, Path(folder), seed)
             fitted = effect(r["claimed"]).fitted if r["claimed"] != "none" else ()
             values = ", ".join(f"{k} {v:.3g}" for k, v in (r["values"] or {}).items() if k in fitted)
             left = f"{r['error_ratio']:.2f}" if r["error_ratio"] is not None else "-"

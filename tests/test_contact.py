@@ -603,3 +603,31 @@ def test_contact_table_header_compiles_and_reads_back(tmp_path, unit_table):
     ny, nphi, npts, dy, dphi = out[-2].split()
     assert (int(ny), int(nphi), int(npts)) == (321, 101, 2)
     assert float(dy) == pytest.approx(0.1 * MM, rel=1e-12) and float(dphi) == pytest.approx(0.5e-3, rel=1e-12)
+
+
+def _pushed_to_the_flange(fmu, step: float, push: float = 80e3, duration: float = 0.4) -> np.ndarray:
+    """TrackContact alone at 80 km/h under its static load, a lateral force *push* (N) on its axle from 10 ms on:
+    the wheelset runs into its left flange. Per 1 ms: wheel[1].Q, wheel[1].flangeN."""
+    from railcosim.fmi.units import Unit
+
+    rows = []
+    with Unit.open(fmu) as u:
+        u.initialize({"integrator.stepSize": step, "speed": 22.2}, inputs={"primary.f[3]": -112e3})
+        for k in range(int(round(duration / 1e-3))):
+            u.set({"primary.f[2]": push if k >= 10 else 0.0})
+            u.step(1e-3)
+            rows.append(list(u.get(["wheel[1].Q", "wheel[1].flangeN"]).values()))
+    return np.array(rows)
+
+
+def test_a_step_that_outruns_rk4_at_the_flange_root_is_split_not_blown_up(contact_fmu):
+    """Where the flange root's curvatures conform, the Hertz stiffness is 16 times the tread's: the rail on it
+    reaches 12000 rad/s, w h = 6 at the flagship's 0.5 ms contact step, where RK4 amplifies. Unsplit, the wheel
+    then left the rail (Q = 0) and struck it again; the runtime splits such steps (unit_rate). Against a 25 us
+    step: the flange force within 1 %, the lowest wheel load within 20 % (the impact is not resolved at w h = 2.5:
+    docs/contact.md)."""
+    fine = _pushed_to_the_flange(contact_fmu, 2.5e-5)
+    coarse = _pushed_to_the_flange(contact_fmu, 5e-4)
+    assert fine[:, 1].max() > 150e3  # the flange carries the push
+    assert coarse[:, 1].max() == pytest.approx(fine[:, 1].max(), rel=0.01)
+    assert coarse[:, 0].min() > 0.8 * fine[:, 0].min() > 0  # on the rail throughout, as at the fine step

@@ -139,6 +139,26 @@ def test_a_rigid_carbody_has_no_torsion_and_turns_its_pivots_with_its_roll(carbo
     assert np.array_equal(run({"torsion.damping": 0.1, "torsion.length": 19.0}), plain)
 
 
+@pytest.mark.parametrize("speed_kmh, length", [(40.0, 0.01), (80.0, 0.01), (160.0, 0.012), (200.0, 0.006)])
+def test_the_car_shortens_the_contact_step_so_the_unit_takes_a_short_flat_at_any_speed(contact_fmu, speed_kmh,
+                                                                                      length):
+    """At 160 km/h a 12 mm flat passes in 0.27 ms: a fixed 0.1 ms step is too long (the unit refuses it); the car's
+    step for the flat is shorter there, and longer at low speed, where the unit's own step will do."""
+    from railcosim.vehicle.car import flat_step
+
+    v = speed_kmh / 3.6
+    table = {"flat.wheel": 1, "flat.length": length}
+    h = flat_step(table, v)
+    assert h == pytest.approx(min(2e-4, min(length, 0.01) / (4 * v)), rel=1e-12)
+    assert flat_step({**table, "integrator.stepSize": 0.5 * h}, v) == 0.5 * h  # a shorter step of the table's stays
+    with Unit.open(contact_fmu, "flat") as u:
+        u.initialize({**table, "speed": v, "integrator.stepSize": h})  # taken
+    if length <= 0.01 and h < 2e-4:  # the flat is the shortest: h is the longest step the unit takes for it
+        with Unit.open(contact_fmu, "flat") as u:
+            with pytest.raises(UnitError, match="too long for the flat"):
+                u.initialize({**table, "speed": v, "integrator.stepSize": 1.01 * h})
+
+
 @pytest.mark.parametrize("unit, parameters, words", [
     ("TrackContact", {"flat.wheel": 1, "flat.length": -0.01}, "Parameter flat.length"),
     ("TrackContact", {"flat.wheel": 1, "flat.length": 0.6}, "Parameter flat.length = 0.6 m is longer than"),

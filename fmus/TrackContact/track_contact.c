@@ -280,8 +280,13 @@ static void contact_point(Instance *inst, int s, int p, const TableCell *cell, c
     const double Ec = combined_modulus(inst);
     if (!hertz_shape(0.5 * g->kappa_roll, 0.5 * fmax(g->kappa_w + g->kappa_r, 1e-3), &shape)) return;
     const double C = hertz_stiffness(&shape, Ec);
-    double N = C * approach * sqrt(approach) + RV(contactDamping) * approach_rate;
+    const double root = sqrt(approach);
+    double N = C * approach * root + RV(contactDamping) * approach_rate;
     if (!(N > 0)) return;
+    /* the rail (and the wheelset) on the Hertz spring, of stiffness dN/d(approach) = 1.5 C approach^0.5: about
+     * 3000 rad/s on the tread under the static load (w h = 1.5 at a 0.5 ms step), four times that and more where
+     * the flange root's curvatures conform, beyond what RK4 keeps stable; the runtime splits such a step */
+    unit_rate(inst, sqrt(1.5 * C * root * (1.0 / RV(rail_mass) + 1.0 / RV(mass))));
     HertzContact h;
     hertz_axes_of(&shape, Ec, N, C, &h);
     double c[3];

@@ -75,6 +75,10 @@ void unit_fault(Instance *inst, const char *format, ...) {
     if (!inst->fault[0]) snprintf(inst->fault, sizeof inst->fault, "a fault without a message");
 }
 
+void unit_rate(Instance *inst, double rate) {
+    if (rate > inst->rate) inst->rate = rate;
+}
+
 /* A fault the physics raised since the last check: log it and report it to the caller (who fails the call). */
 static int faulted(Instance *inst, const char *where) {
     if (!inst->fault[0]) return 0;
@@ -140,6 +144,13 @@ static int allowed(Instance *inst, const char *function, int phases) {
 
 /* The most integrator steps one fmi2DoStep takes (e.g. a 100 s communication step at 0.1 ms). */
 #define MAX_INTEGRATOR_STEPS 1e6
+/* RK4 stays stable for an oscillation of rate w up to w h = 2.83, and for a real eigenvalue up to 2.78; a step whose
+ * stages report a faster rate (unit_rate) than STEP_RATE_LIMIT / h, with a margin, is split (rk4_step), into at most
+ * MAX_SPLIT_PARTS parts at each of MAX_SPLIT_DEPTH levels. Below the limit the step is the user's to choose for
+ * accuracy (the units' integrator.stepSize); above it RK4 would amplify the motion, not approximate it. */
+#define STEP_RATE_LIMIT 2.5
+#define MAX_SPLIT_PARTS 64.0
+#define MAX_SPLIT_DEPTH 3
 
 /* Fail the current call (after logging why): move to the error phase and return fmi2Error. */
 static fmi2Status fail(Instance *inst) {
@@ -737,6 +748,34 @@ static void stage(Instance *inst, const double *u0, double tau, const double *x,
     unit_derivatives(inst);
     for (int k = 0; k < N_STATES; k++) dx[k] = inst->s.r[DERIVATIVE_INDEX[k]];
 }
+
+/* One classical RK4 step of h from input offset tau, x in place. Where its stages met dynamics faster than h
+ * resolves (unit_rate: rate h above STEP_RATE_LIMIT, a stiff contact, say), the step is taken again from its start in
+ * parts short enough, each checked in turn, down to MAX_SPLIT_DEPTH levels; a fault of the long step may be the long
+ * step's own, so the parts get their chance. Dynamics within the limit take the plain step: the same numbers as a
+ * unit that reports no rate. */
+static void rk4_step(Instance *inst, const double *u0, double tau, double h, double *x, int depth) {
+    double *k1 = inst->scratch[1], *k2 = inst->scratch[2], *k3 = inst->scratch[3], *k4 = inst->scratch[4];
+    double xt[ALLOC_LEN(N_STATES)], x0[ALLOC_LEN(N_STATES)];
+    for (int j = 0; j < N_STATES; j++) x0[j] = x[j];
+    inst->rate = 0.0;
+    stage(inst, u0, tau, x, k1);
+    for (int j = 0; j < N_STATES; j++) xt[j] = x[j] + 0.5 * h * k1[j];
+    stage(inst, u0, tau + 0.5 * h, xt, k2);
+    for (int j = 0; j < N_STATES; j++) xt[j] = x[j] + 0.5 * h * k2[j];
+    stage(inst, u0, tau + 0.5 * h, xt, k3);
+    for (int j = 0; j < N_STATES; j++) xt[j] = x[j] + h * k3[j];
+    stage(inst, u0, tau + h, xt, k4);
+    for (int j = 0; j < N_STATES; j++) x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    const double rate = inst->rate;
+    if (!(rate * h > STEP_RATE_LIMIT) || depth >= MAX_SPLIT_DEPTH) return;
+    double parts = ceil(rate * h / STEP_RATE_LIMIT);
+    if (parts > MAX_SPLIT_PARTS) parts = MAX_SPLIT_PARTS;
+    for (int j = 0; j < N_STATES; j++) x[j] = x0[j];
+    inst->fault[0] = '\0';
+    const double hp = h / parts;
+    for (long k = 0; k < (long)parts && !inst->fault[0]; k++) rk4_step(inst, u0, tau + (double)k * hp, hp, x, depth + 1);
+}
 #endif
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
@@ -773,22 +812,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
 
     double u0[ALLOC_LEN(N_INPUTS)];
     for (int k = 0; k < N_INPUTS; k++) u0[k] = inst->s.r[INPUT_INDEX[k]];
-    double *x = inst->scratch[0], *k1 = inst->scratch[1], *k2 = inst->scratch[2], *k3 = inst->scratch[3],
-           *k4 = inst->scratch[4];
-    double xt[ALLOC_LEN(N_STATES)];
+    double *x = inst->scratch[0];
     for (int j = 0; j < N_STATES; j++) x[j] = inst->s.r[STATE_INDEX[j]];
 
     inst->fault[0] = '\0';
     for (long step = 0; step < n; step++) {
         double tau = (double)step * h;
-        stage(inst, u0, tau, x, k1);
-        for (int j = 0; j < N_STATES; j++) xt[j] = x[j] + 0.5 * h * k1[j];
-        stage(inst, u0, tau + 0.5 * h, xt, k2);
-        for (int j = 0; j < N_STATES; j++) xt[j] = x[j] + 0.5 * h * k2[j];
-        stage(inst, u0, tau + 0.5 * h, xt, k3);
-        for (int j = 0; j < N_STATES; j++) xt[j] = x[j] + h * k3[j];
-        stage(inst, u0, tau + h, xt, k4);
-        for (int j = 0; j < N_STATES; j++) x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        rk4_step(inst, u0, tau, h, x, 0);
         if (inst->fault[0]) {
             inst->s.time = currentCommunicationPoint + tau;
             faulted(inst, "fmi2DoStep");

@@ -38,6 +38,7 @@ typedef struct Instance {
     int logCategories;                 /* bit set of enabled categories */
     double scratch[5][ALLOC_LEN(N_STATES)]; /* RK4 stages and the state at the start of a step */
     char fault[256];                   /* set by unit_fault(): why the current step cannot be trusted */
+    double rate;                       /* the largest unit_rate() of the integrator step being taken, 1/s */
 #ifdef UNIT_RESOURCES
     void *data;                        /* what unit_instantiate() read from the resources: not part of the FMU
                                         * state, so it must not change after fmi2Instantiate */
@@ -104,6 +105,13 @@ void unit_fault(Instance *inst, const char *format, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
+
+/* From inside unit_derivatives(): the rate (1/s; for an oscillation, its angular frequency) of the unit's fastest
+ * dynamics at this state, where it can outrun the fixed step: a contact whose stiffness grows with its load and
+ * shape. The runtime splits an integrator step whose stages report rate * step above RK4's stability (2.5, with a
+ * margin: runtime.c, rk4_step) into parts that keep it stable; a step within that is the plain step, as accurate as
+ * the unit's integrator.stepSize makes it. A unit need not call it. */
+void unit_rate(Instance *inst, double rate);
 
 /* Name of the Real with index k, as in the modelDescription. */
 const char *unit_real_name(int k);

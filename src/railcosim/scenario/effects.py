@@ -152,15 +152,14 @@ def _roundness_present(tables: dict) -> dict | None:
             "phase_2": float(model_value(tables, "track_contact", "outOfRound.phase[2]", "TrackContact"))}
 
 
-FLAT_STEP = 1e-4
-"""s: the TrackContact step a flat gets at most (the flat must span four of its steps: at 80 km/h one of 9 mm)."""
+FLAT_STEPS = 4
+"""The TrackContact integrator steps a flat must span as it passes the contact (the unit refuses fewer:
+fmus/TrackContact/track_contact.c); vehicle/car.py shortens the unit's step to that at the run's speed."""
 
 
 def _flat_units(v: dict, tables: dict) -> dict:
-    out = {"flat.wheel": int(round(v.get("wheel", 1))), "flat.length": v["length"], "flat.depth": v.get("depth", 0.0),
-           "integrator.stepSize": min(FLAT_STEP, float(model_value(tables, "track_contact", "integrator.stepSize",
-                                                                   "TrackContact")))}
-    return {"track_contact": out}
+    return {"track_contact": {"flat.wheel": int(round(v.get("wheel", 1))), "flat.length": v["length"],
+                              "flat.depth": v.get("depth", 0.0)}}
 
 
 def _flat_present(tables: dict) -> dict | None:

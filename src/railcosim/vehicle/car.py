@@ -187,7 +187,7 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
             connections.append(Connection(f"{b}.airSpring[{j}].rollAngle", f"{a}.rollAngle"))
         for axle in (1, 2):
             w = f"wheelset{k}{axle}"
-            components.append(Component(w, fmus["TrackContact"], _numbered(contact, 2 * (k - 1) + axle)))
+            components.append(Component(w, fmus["TrackContact"], _numbered(contact, 2 * (k - 1) + axle, speed)))
             for i in XYZ:
                 for q in ("r", "phi", "v", "w"):
                     connections.append(Connection(f"{w}.{q}[{i}]", f"{b}.wheelset[{axle}].{q}[{i}]"))
@@ -221,10 +221,25 @@ def vehicle_system(scenario: Scenario, duration: float, track, fmus: dict[str, P
                    track_source=track.source, track=track, placement=placement)
 
 
-def _numbered(contact: dict, axle: int) -> dict:
+def _numbered(contact: dict, axle: int, speed: float) -> dict:
     """A wheelset's TrackContact parameters with its axle number along the car, where a wheel has a flat (the unit's
-    ``flat.wheel`` counts the wheels along the vehicle); without a flat, the table as it is."""
-    return {**contact, "axle": axle} if int(contact.get("flat.wheel", 0)) > 0 else contact
+    ``flat.wheel`` counts the wheels along the vehicle), and the unit's step short enough for the flat at *speed*
+    (m/s); without a flat, the table as it is."""
+    if int(contact.get("flat.wheel", 0)) <= 0:
+        return contact
+    return {**contact, "axle": axle, "integrator.stepSize": flat_step(contact, speed)}
+
+
+def flat_step(contact: dict, speed: float) -> float:
+    """s: the TrackContact step for a flat: the table's (or the unit's default), shortened so that a flat as short as
+    the catalogue's shortest (or the flat itself, if shorter) spans effects.FLAT_STEPS steps at *speed* (m/s). The
+    step does not follow the flat's own length above that: a fit of the length then sees one discretisation."""
+    from railcosim.scenario.effects import FLAT_STEPS, effect
+
+    shortest = min(float(contact.get("flat.length", _default("TrackContact", "flat.length"))),
+                   effect("wheel_flat").parameter("length").low)
+    step = float(contact.get("integrator.stepSize", _default("TrackContact", "integrator.stepSize")))
+    return min(step, (1 - 1e-9) * shortest / (FLAT_STEPS * max(speed, 1e-9)))  # a rounding below the unit's limit
 
 
 def car_record() -> list[str]:
