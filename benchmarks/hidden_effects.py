@@ -135,7 +135,9 @@ def _footprint(folder: Path, model: Path, truth: Path, extra: dict, speeds: list
     return float(compare_records(load_scenario(without), clean).summary["overall_error_db"])
 
 
-def run_case(name: str, folder: Path, seed: int = 0) -> dict:
+def run_case(name: str, folder: Path, seed: int = 0, footprints: dict | None = None) -> dict:
+    """One case with noise seed *seed* in *folder*. *footprints* keeps each case's footprint across its seeds (the
+    noise-free records do not depend on the seed)."""
     from railcosim.measure.diagnose import diagnose_scenario
     from railcosim.scenario.files import load_scenario
     from railcosim.measure.synthetic import synthesize
@@ -149,7 +151,10 @@ def run_case(name: str, folder: Path, seed: int = 0) -> dict:
                      + (f"[effects]\n{effect}\n" if effect else "") + _tables(extra))
     records = [synthesize(load_scenario(truth, [f"simulation.speed_kmh={v}"]), folder / f"record_{v}.csv",
                           duration_s=duration, noise=noise, seed=11 + v + 100 * seed) for v in speeds]
-    footprint = _footprint(folder, model, truth, extra, speeds, duration) if expected else None
+    footprints = {} if footprints is None else footprints
+    if expected and name not in footprints:
+        footprints[name] = _footprint(folder, model, truth, extra, speeds, duration)
+    footprint = footprints.get(name) if expected else None
     if footprint is not None and footprint < NOT_IN_RECORD_DB:
         expected = None  # an effect the records do not hold is a control
     t0 = time.perf_counter()
@@ -181,15 +186,16 @@ def main() -> int:
     args = p.parse_args()
     lines = ["| truth | seed | footprint | baseline error | null error | parameter findings | claimed | fitted | "
              "error left | as expected | s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    footprints: dict[str, float] = {}
     for name in args.cases or CASES:
         for seed in range(args.seeds):
             if args.keep:
                 folder = args.keep / f"{_slug(name)}-seed{seed}"
                 folder.mkdir(parents=True)  # a folder of an earlier run is not overwritten
-                r = run_case(name, folder, seed)
+                r = run_case(name, folder, seed, footprints)
             else:
                 with tempfile.TemporaryDirectory() as folder:
-                    r = run_case(name, Path(folder), seed)
+                    r = run_case(name, Path(folder), seed, footprints)
             fitted = effect(r["claimed"]).fitted if r["claimed"] != "none" else ()
             values = ", ".join(f"{k} {v:.3g}" for k, v in (r["values"] or {}).items() if k in fitted)
             left = f"{r['error_ratio']:.2f}" if r["error_ratio"] is not None else "-"

@@ -44,6 +44,23 @@ def test_band_powers_add_up_to_the_variance():
     assert np.all(band_errors(band_powers(x, fs), band_powers(x, fs)) == 0.0)
 
 
+def test_the_model_records_as_an_acquisition_does_through_an_anti_aliasing_filter():
+    """compare.acquired: the outputs of every 1 ms macro step recorded at 200 Hz. A line at 420 Hz (the rail on its
+    contact spring rings near 480 Hz), which point samples every 5 ms fold to 20 Hz at full strength, is gone; the
+    car's 10 Hz passes."""
+    from railcosim.measure.compare import acquired, band_powers
+
+    t = np.arange(0, 20.0, 1e-3)
+    car, rail = np.sin(2 * np.pi * 10.0 * t), np.sin(2 * np.pi * 420.0 * t + 0.3)
+    recorded = acquired(car + rail, 5)
+    assert recorded.size == t[::5].size
+    inner = slice(100, -100)  # away from the ends, where the filter has no data on one side
+    assert np.max(np.abs(recorded - car[::5])[inner]) < 0.01
+    folded = band_powers((car + rail)[::5], 200.0) - band_powers(car[::5], 200.0)
+    assert folded.max() > 0.4  # point samples: the 420 Hz line at 20 Hz, half its square
+    assert np.max(np.abs(band_powers(recorded[inner], 200.0) - band_powers(car[::5][inner], 200.0))) < 0.005
+
+
 def test_compare_finds_the_start_and_writes_the_report(tmp_path, capsys):
     out = tmp_path / "cmp"
     assert main(["compare", str(MAP), str(RECORD), "--out", str(out), "--quiet"]) == 0

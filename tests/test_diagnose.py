@@ -444,3 +444,52 @@ def test_the_line_a_diagnosis_writes_keeps_what_the_fit_held_fixed():
     assert line == 'rail_joints = { depth = "0.0015 m", length = "0.8 m", spacing = "18 m" }'
     assert _effect_line("carbody_bending", {"frequency": 11.3, "damping": 0.035, "length": 25.0}) == \
         'carbody_bending = { frequency = "11.3 Hz", damping = 0.035 }'
+
+
+def test_a_rail_defect_is_fitted_only_where_the_runs_can_follow_it(monkeypatch):
+    """A corrugation shorter than 8 macro steps of travel is refused by the run (vehicle/simulate.rail_defects):
+    at 80 km/h and 1 ms, 0.178 m, where the catalogue's range starts at 0.03 m. The fit searches the range the
+    records' runs can follow (followed_ranges): no run is refused, and a wavelength near that end is found. Band
+    errors as a known function of the wavelength and amplitude (no simulation)."""
+    import numpy as np
+
+    from railcosim.measure import fits
+    from railcosim.measure.recalibrate import Linear
+    from railcosim.scenario.files import load_scenario
+    from railcosim.vehicle.simulate import followed_ranges
+
+    speed = 80 / 3.6
+    ranges = followed_ranges(load_scenario(MAP), speed)
+    low = ranges["rail_corrugation"]["wavelength"][0]
+    assert low == pytest.approx(8 * 1e-3 * speed, rel=1e-5)
+    assert ranges["rail_joints"]["length"] == (0.3, 3.0)  # the catalogue's own end is the longer
+
+    cells, blocks = 60, 3
+    centre = np.log(np.geomspace(0.5, 200.0, cells))
+
+    def response(v: dict) -> np.ndarray:
+        if v["wavelength"] < low:
+            raise ValueError("refused")  # as the run is
+        line = np.exp(-0.5 * ((centre - math.log(speed / v["wavelength"])) / 0.08) ** 2)
+        return 10.0 * np.log10(1.0 + (v["amplitude"] / 1e-5) ** 2 * line)
+
+    truth = {"amplitude": 4e-5, "wavelength": 0.2}
+    measured_blocks = response(truth) + np.random.default_rng(3).normal(0.0, 0.2, (blocks, cells))
+    measured = measured_blocks.mean(axis=0)
+
+    class Target:
+        pass
+
+    target = Target()
+    target.blocks = blocks
+    target.sensors = lambda: np.arange(cells) % 6
+    monkeypatch.setattr(fits, "with_effects", lambda scenario, effects: effects["rail_corrugation"])
+    monkeypatch.setattr(fits, "residual_cells",
+                        lambda v, target, fmus: (response(v) - measured, response(v)[None, :] - measured_blocks))
+    start = {"amplitude": 1e-4, "wavelength": 0.1, "start": 0.0, "length": 0.0}  # a signature's guess too short
+    fit = fits.fit_candidate("rail_corrugation", None, target, start, fits.FIT_EVALUATIONS,
+                             Linear.none(cells, blocks), bounds=ranges["rail_corrugation"])
+    assert fit["failed"] == 0 and min(v["wavelength"] for v, _, _ in fit["log"]) >= low
+    assert fit["values"]["wavelength"] == pytest.approx(0.2, rel=0.03)
+    assert fit["values"]["amplitude"] == pytest.approx(4e-5, rel=0.15)
+    assert not fits._at_bound("rail_corrugation", fit["values"], ranges["rail_corrugation"])

@@ -386,6 +386,9 @@ def _cmd_diagnose(args: argparse.Namespace) -> int:
                   f"{p['prior'][0]:g}-{p['prior'][1]:g}")
     print(f"{'effect':<42} {'signature':>9} {'error':>6} {'dBIC':>8} {'held-out':>8}  explains")
     for c in summary["ranking"]:
+        if not c.get("fitted", True):
+            print(f"{c['title']:<42} {c['signature']:>9.2f}   not fitted: its signature speaks against it  no")
+            continue
         print(f"{c['title']:<42} {c['signature']:>9.2f} {c['error_ratio']:>6.2f} {c['delta_bic']:>8.1f} "
               f"{c['cv_ratio']:>8.2f}  {'yes' if c['explains'] else 'no'}")
     if summary.get("add_line"):

@@ -98,6 +98,25 @@ class Ports:
         return np.ctypeslib.as_array(self.values)
 
 
+class FMU2SlaveOnce(FMU2Slave):  # fmpy picks the FMI version by the class name's start
+    """fmpy's FMU2Slave, with the ctypes signatures of the FMI functions read once per process. fmpy reads them from
+    its own annotations with ``inspect`` for every instance it loads: 12 ms, a tenth of a diagnosis's or a GA
+    evaluation's run of the car's twelve units. The signatures are fmpy's own, taken from its first instance."""
+
+    _signatures: list | None = None
+
+    def _loadFunctions(self) -> None:
+        known = FMU2SlaveOnce._signatures
+        if known is None:
+            super()._loadFunctions()
+            FMU2SlaveOnce._signatures = [(name, f.argnames, f.argtypes, f.restype) for name, f in self._functions.items()]
+            return
+        for name, argnames, argtypes, restype in known:
+            c_fun = getattr(self.dll, name)
+            c_fun.argnames, c_fun.argtypes, c_fun.restype = argnames, argtypes, restype
+            self._functions[name] = c_fun
+
+
 @dataclass
 class Unit:
     """One instance of an FMI 2.0 CS unit. Use ``Unit.open(path, name)``; close with ``free()``."""
@@ -122,7 +141,7 @@ class Unit:
         note_call(unit.label, "loading its library (its constructors run)", 0.0)
         cwd = os.getcwd()
         try:
-            unit.slave = FMU2Slave(guid=md.guid, unzipDirectory=str(entry.directory),
+            unit.slave = FMU2SlaveOnce(guid=md.guid, unzipDirectory=str(entry.directory),
                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         except Exception as e:
             _release(entry)

@@ -110,8 +110,9 @@ def simulate_channels(scenario: Scenario, sensor_map, speed: float, duration: fl
     track = track_of(run, speed * s.duration_s + 40.0)
     vehicle = vehicle_system(run, s.duration_s, track, fmus)
     record = sorted({ref for ref, _ in refs.values()})
+    # the outputs at every macro step, for the acquisition's anti-aliasing filter (acquired)
     master = Master(vehicle.system, s.macro_step_s, order=s.order, extrapolation=s.extrapolation, record=record,
-                    output_interval=s.output_interval_s)
+                    output_interval=s.macro_step_s)
     if show_progress:
         from tqdm import tqdm
 
@@ -120,8 +121,21 @@ def simulate_channels(scenario: Scenario, sensor_map, speed: float, duration: fl
             result = master.run(s.duration_s, progress=lambda t: bar.update(round(t, 3) - bar.n))
     else:
         result = master.run(s.duration_s)
-    return ModelRun(time=result.time, channels={n: sign * result[ref] for n, (ref, sign) in refs.items()},
-                    fs=1.0 / s.output_interval_s, speed=speed)
+    q = round(s.output_interval_s / s.macro_step_s)
+    return ModelRun(time=result.time[::q], channels={n: sign * acquired(result[ref], q) for n, (ref, sign) in
+                                                     refs.items()}, fs=1.0 / s.output_interval_s, speed=speed)
+
+
+def acquired(x: np.ndarray, q: int) -> np.ndarray:
+    """What a data acquisition records of the signal *x*, sampled every macro step, at every *q*-th step: the signal
+    through an anti-aliasing low-pass below the new Nyquist frequency, then sampled (scipy.signal.resample_poly: a
+    linear-phase Kaiser FIR, its delay compensated). Point samples would fold what lies above it, on the axle box
+    the rail on its contact spring near 480 Hz and a wheel flat's impacts, into every band of the record."""
+    if q == 1:
+        return np.asarray(x, dtype=float)
+    from scipy.signal import resample_poly
+
+    return resample_poly(np.asarray(x, dtype=float), 1, q)
 
 
 def align(measured: dict[str, np.ndarray], model: ModelRun, start_s: float, max_offset_s: float) -> tuple[float, float]:

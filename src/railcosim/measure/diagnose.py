@@ -24,6 +24,7 @@ import numpy as np
 
 from railcosim.measure.spectra import record_psd
 from railcosim.measure.compare import comparison_summary, load_measurements, record_speed, run_comparisons
+from railcosim.vehicle.simulate import followed_ranges
 from railcosim.measure.fits import (DIFF_STEP, FIT_EVALUATIONS, FIT_TOLERANCE, GLOBAL_POINTS, GLOBAL_SEED, SCREEN,
                                     _at_bound, _target, cells_of, fit_candidate, fit_pair, residual_cells)
 from railcosim.measure.report import _cells_table
@@ -424,18 +425,19 @@ class Candidate:
     step: list = field(default_factory=list)  # ln of the uncertain parameters' factors fitted with it
     converged: bool = False          # the fit stopped at FIT_TOLERANCE, not at the end of its runs
     screened: bool = False           # no point of the fit's global stage lowered the error by fits.SCREEN: no local fit
+    fitted: bool = True              # False: its signature spoke against it, so no fit could make it a claim
     uncertainty: dict = field(default_factory=dict)  # the fitted continuous parameters' standard uncertainties,
     #                                                  in their units (_uncertainty)
 
 
 def _fit_job(job, fmus=None):
-    name, scenario, target, start, budget, linear, null_rss = job
-    return fit_candidate(name, scenario, target, start, budget, linear, fmus, null_rss=null_rss)
+    name, scenario, target, start, budget, linear, null_rss, bounds = job
+    return fit_candidate(name, scenario, target, start, budget, linear, fmus, null_rss=null_rss, bounds=bounds)
 
 
 def _pair_job(job, fmus=None):
-    names, scenario, target, fitted, budget, linear = job
-    return fit_pair(names, scenario, target, fitted, budget, linear, fmus)
+    names, scenario, target, fitted, budget, linear, bounds = job
+    return fit_pair(names, scenario, target, fitted, budget, linear, fmus, bounds)
 
 
 def _cells_job(job, fmus=None):
@@ -579,17 +581,24 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         else:
             rec, linear = None, Linear.none(n_cells, target.blocks)
         # the null: the nominal model with the factors' step, in the linear model the candidates are judged in
-        null_whole, _ = linear.absorb(base_whole)
+        null_whole, null_step = linear.absorb(base_whole)
+        null_step = null_step.tolist()
         null_blocks, rss_null = base_blocks, float(np.sum(null_whole ** 2))
         cands: dict[str, Candidate] = {}
         jobs = []
+        # the rail defects' shortest lengths that the runs at the fastest record's speed can follow
+        bounds = followed_ranges(scenario, max(target.speeds))
         for name in names:
             e = effect(name)
             present = present_values(name, scenario.data)
             score, reason, guess = signature_score(name, ev)
             cands[name] = Candidate(name, e.title, present, score, reason)
             start = {**e.defaults(), **(present or {}), **guess}
-            jobs.append((name, scenario, target, start, max_evaluations, linear, rss_null))
+            if candidates is None and score < CLAIM["signature"]:
+                # no fit can make it a claim: not fitted, unless the user names it (its runs go to the others)
+                cands[name].fitted, cands[name].values = False, start
+                continue
+            jobs.append((name, scenario, target, start, max_evaluations, linear, rss_null, bounds.get(name)))
         todo = [job for job in jobs if job[0] not in {r["name"] for r in results}]
         with tqdm(total=len(jobs), initial=len(results), desc="refit", unit="effect", disable=not show_progress,
                   leave=False) as bar:
@@ -598,6 +607,13 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
                 results.append(checkpoint.put(fut.result()))
                 bar.update(1)
     k_of = {name: len(effect(name).fitted) for name in names}
+    for c in cands.values():
+        if not c.fitted:
+            c.rss, c.error_ratio, c.step, c.cv_ratio, c.cv_blocks = rss_null, 1.0, null_step, 1.0, target.blocks
+            c.delta_aic, c.delta_bic = 2 * k_of[c.name], k_of[c.name] * math.log(n_cells)
+            c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
+            c.why_not = [f"its signature speaks against it ({c.signature:.2f}), so it was not fitted (name it with "
+                         f"--candidates to fit it)"]
     for r in results:
         c = cands[r["name"]]
         k = k_of[c.name]
@@ -612,7 +628,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         c.cv_ratio, c.cv_blocks_better = _cross_validation(r["log"], null_blocks, linear)
         c.cv_blocks = target.blocks
         c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
-        c.at_bound = _at_bound(c.name, c.values)
+        c.at_bound = _at_bound(c.name, c.values, bounds.get(c.name))
         checks = [(c.error_ratio <= CLAIM["error_ratio"], f"the error falls only to {c.error_ratio:.2f} of the "
                                                           f"null's (a claim needs {CLAIM['error_ratio']})"),
                   (c.delta_bic <= CLAIM["delta_bic"], f"BIC changes by {c.delta_bic:+.1f} (a claim needs "
@@ -642,7 +658,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
             fitted = {c.name: {k: v for k, v in c.values.items()} for c in (a, b)}
             with _Runs(scenario, workers, scheduler) as runs:
                 fit = checkpoint.put({**runs.submit(_pair_job, ((a.name, b.name), scenario, target, fitted,
-                                                                PAIR_EVALUATIONS, linear)).result(),
+                                                                PAIR_EVALUATIONS, linear, bounds)).result(),
                                        "name": f"{PAIR}-{a.name}-{b.name}"})
         by_name = {r["name"]: r for r in results}
         pair = _pair_test(fit, a, b, n_cells, linear, by_name)
@@ -916,6 +932,7 @@ def _plot_candidates(ranking: list[Candidate], path: Path) -> Path:
     from railcosim.comfort.sperling import _pyplot
 
     plt = _pyplot()
+    ranking = [c for c in ranking if c.fitted]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 0.6 + 0.45 * len(ranking)), sharey=True)
     labels = [c.title for c in ranking][::-1]
     colors = ["tab:green" if c.explains else "tab:gray" for c in ranking][::-1]
@@ -925,7 +942,7 @@ def _plot_candidates(ranking: list[Candidate], path: Path) -> Path:
     b.barh(labels, [c.delta_bic for c in ranking][::-1], color=colors)
     b.axvline(CLAIM["delta_bic"], color="k", ls="--", lw=0.8)
     b.set_xlabel("BIC change")
-    fig.suptitle("Candidates (green: explains the residual; dashed: what a claim needs)", fontsize=10)
+    fig.suptitle("Candidates fitted (green: explains the residual; dashed: what a claim needs)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -941,7 +958,9 @@ def _report(summary: dict, ranking: list[Candidate]) -> str:
         f"<tr><td>{html.escape(c.title)}</td><td>{c.signature:.2f}</td><td>{c.error_ratio:.2f}</td>"
         f"<td>{c.delta_aic:+.1f}</td><td>{c.delta_bic:+.1f}</td><td>{c.cv_ratio:.2f} ({c.cv_blocks_better}/"
         f"{summary['blocks']})</td><td>{html.escape(_fmt_values(c.name, c.values, c.uncertainty))}</td>"
-        f"<td>{'<b>yes</b>' if c.explains else 'no'}</td></tr>" for c in ranking)
+        f"<td>{'<b>yes</b>' if c.explains else 'no'}</td></tr>" if c.fitted else
+        f"<tr><td>{html.escape(c.title)}</td><td>{c.signature:.2f}</td><td colspan=\"6\">not fitted: its signature "
+        f"speaks against it</td></tr>" for c in ranking)
     reasons = "".join(f"<li><b>{html.escape(c.title)}</b>: {html.escape(c.signature_reason)}"
                       + (f"<br>not claimed: {html.escape('; '.join(c.why_not))}" if c.why_not else "") + "</li>"
                       for c in ranking)

@@ -6,16 +6,17 @@ value's uncertainty (docs/measurements.md).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from railcosim.measure.compare import band_errors, band_powers, band_widths, segment, simulate_channels
+from railcosim.measure.compare import (band_errors, band_powers, band_widths, noise_floor, segment,
+                                      simulate_channels)
 from railcosim.scenario.effects import effect, with_effects
 from railcosim.scenario.files import Scenario
 
-__all__ = ["Target", "residual_cells", "cells_of", "fit_candidate", "fit_pair", "FIT_EVALUATIONS", "FIT_TOLERANCE",
-           "BOUND_MARGIN", "SCREEN"]
+__all__ = ["Target", "residual_cells", "cells_of", "fit_candidate", "fit_pair", "fitted_parameters", "FIT_EVALUATIONS",
+           "FIT_TOLERANCE", "BOUND_MARGIN", "SCREEN"]
 
 BOUND_MARGIN = 0.01
 """A fitted value within this fraction of its range (on the fit's scale) from a bound is at the bound."""
@@ -48,7 +49,6 @@ class Target:
     blocks: int
     measured: list[dict]          # per record: channel -> band powers
     measured_blocks: list[list]   # per record, per block: channel -> band powers
-    noise: list[dict] = field(default_factory=list)  # per record: channel -> the sensor noise's band powers
 
     def sensors(self) -> np.ndarray:
         """The sensor of each cell (its index in the sensor map), in the order of cells_of: a sensor seen at two
@@ -72,9 +72,6 @@ def _target(sensor_map, measurements, comparisons) -> Target:
                                   for s in t.block_slices(len(m.time))])
     # the fits keep the alignment, so each run need only reach the record's end
     t.durations = [offset + m.duration + 0.1 for offset, m in zip(t.offsets, measurements)]
-    # the sensors' noise as the comparison read it (compare.noise_floor): each fit's runs get it added
-    t.noise = [{n: c.metrics[n]["noise_psd_m2_s4_hz"] * band_widths(m.fs) for n in m.channels}
-               for m, c in zip(measurements, comparisons)]
     return t
 
 
@@ -89,12 +86,15 @@ def residual_cells(scenario: Scenario, target: Target, fmus: dict | None = None)
 
 
 def cells_of(target: Target, sims: list[dict]) -> tuple[np.ndarray, np.ndarray]:
-    """The cells of simulated series already aligned to the records (one dict of channels per record)."""
+    """The cells of simulated series already aligned to the records (one dict of channels per record). Each run's
+    model of the measurement adds the sensors' noise as the comparison reads it against that run
+    (compare.noise_floor): a floor read once, against the baseline, would count again what an effect adds at the
+    top of the band (a wheel flat's impacts), and at every band below."""
     whole, per_block = [], [[] for _ in range(target.blocks)]
     for i, (m, sim) in enumerate(zip(target.measurements, sims)):
         slices = target.block_slices(len(m.time))
         for name in m.channels:
-            noise = target.noise[i][name] if target.noise else 0.0
+            noise = noise_floor(m.channels[name], sim[name], m.fs) * band_widths(m.fs)
             whole.append(band_errors(target.measured[i][name], band_powers(sim[name], m.fs) + noise))
             for b, s in enumerate(slices):
                 per_block[b].append(band_errors(target.measured_blocks[i][b][name],
@@ -102,12 +102,22 @@ def cells_of(target: Target, sims: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(whole), np.array([np.concatenate(b) for b in per_block])
 
 
-def _at_bound(name: str, values: dict) -> list[str]:
-    """The fitted continuous parameters of effect *name* within BOUND_MARGIN of an end of their range, as
-    "name = value at the end of low-high unit"; a phase over a whole turn has no end."""
+def fitted_parameters(name: str, bounds: dict | None = None) -> list:
+    """The Parameters effect *name* fits, in its order, each with its range narrowed to *bounds* {name: (low, high)}
+    where given (the range the records' runs can follow: vehicle/simulate.followed_ranges)."""
+    from dataclasses import replace
+
+    e = effect(name)
+    return [replace(p, low=bounds[p.name][0], high=bounds[p.name][1]) if bounds and p.name in bounds else p
+            for p in e.parameters if p.name in e.fitted]
+
+
+def _at_bound(name: str, values: dict, bounds: dict | None = None) -> list[str]:
+    """The fitted continuous parameters of effect *name* within BOUND_MARGIN of an end of their range (*bounds*
+    where given), as "name = value at the end of low-high unit"; a phase over a whole turn has no end."""
     out = []
-    for pname in effect(name).fitted:
-        p = effect(name).parameter(pname)
+    for p in fitted_parameters(name, bounds):
+        pname = p.name
         periodic = p.unit == "rad" and abs((p.high - p.low) - 2 * math.pi) < 1e-6
         if p.integer or periodic or pname not in values:
             continue
@@ -174,22 +184,24 @@ def _result(log: list, linear, best: dict | None = None, **extra) -> dict:
 
 
 def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, max_evaluations: int,
-                  linear=None, fmus: dict | None = None, null_rss: float | None = None) -> dict:
+                  linear=None, fmus: dict | None = None, null_rss: float | None = None,
+                  bounds: dict | None = None) -> dict:
     """Fit effect *name*'s parameters to the target from *start*: a global stage (a Latin hypercube over all the
     fitted parameters, the integers among them), then bounded least squares on the continuous ones from the best
     points, and their uncertainties at the optimum. With *linear* (recalibrate.Linear, about the model *scenario*),
     each run's cells are scored after the most probable step of the model's uncertain parameters, so that the effect
     is fitted jointly with them. With the null's squared error *null_rss*, a candidate whose global stage does not
     lower it by SCREEN is screened out: no local fit (``screened`` in the result). Every evaluation is kept (for
-    the cross-validation)."""
+    the cross-validation). *bounds* narrows the fitted parameters' ranges (fitted_parameters)."""
     e = effect(name)
     fixed = {k: v for k, v in start.items() if k not in e.fitted}
-    integers = [p for p in e.parameters if p.name in e.fitted and p.integer]
-    continuous = [p for p in e.parameters if p.name in e.fitted and not p.integer]
+    fitted = fitted_parameters(name, bounds)
+    integers = [p for p in fitted if p.integer]
+    continuous = [p for p in fitted if not p.integer]
     # the start inside the range (a model may hold a damping of 0, a log parameter's range has none)
     values = {p.name: start[p.name] if p.integer else _from_x(p, _to_x(p, min(max(float(start[p.name]), p.low),
                                                                                 p.high)))
-              for p in e.parameters if p.name in e.fitted}
+              for p in fitted}
     # what the global stage adds over GLOBAL_POINTS, a third continuous parameter's Jacobian, a local fit for each
     # combination of the integers' values after the first
     combinations = math.prod(len(c) for c in _integer_choices(integers, values))
@@ -217,12 +229,13 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
 
 
 def fit_pair(names: tuple[str, str], scenario: Scenario, target: Target, fitted: dict[str, dict],
-             max_evaluations: int, linear, fmus: dict | None = None) -> dict:
+             max_evaluations: int, linear, fmus: dict | None = None, bounds: dict | None = None) -> dict:
     """Fit two effects together, from their values *fitted* alone: bounded least squares on both effects'
-    continuous fitted parameters (keys "effect.parameter"), the integers kept as fitted alone. For the nested
-    tests of the diagnosis: does the second effect add to the first, and the first to the second?"""
-    keyed = [(f"{n}.{p}", effect(n).parameter(p)) for n in names for p in effect(n).fitted
-             if not effect(n).parameter(p).integer]
+    continuous fitted parameters (keys "effect.parameter"), the integers kept as fitted alone, within *bounds*
+    {effect: its fitted_parameters bounds}. For the nested tests of the diagnosis: does the second effect add to
+    the first, and the first to the second?"""
+    keyed = [(f"{n}.{p.name}", p) for n in names for p in fitted_parameters(n, (bounds or {}).get(n))
+             if not p.integer]
 
     def effects_of(v: dict) -> dict:
         return {n: {**fitted[n], **{k.split(".", 1)[1]: x for k, x in v.items() if k.startswith(n + ".")}}

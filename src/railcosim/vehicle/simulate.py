@@ -98,6 +98,21 @@ def rail_defects(scenario: Scenario) -> tuple:
     return defects.get("rail_joints"), defects.get("rail_corrugation")
 
 
+def followed_ranges(scenario: Scenario, speed_m_s: float) -> dict[str, dict[str, tuple[float, float]]]:
+    """Per rail defect of the catalogue, the range of its shortest length along the rail (m) that runs of *scenario*
+    at speeds up to *speed_m_s* (m/s) can follow (rail_defects refuses the rest): the effect parameter's range with
+    its low end raised to MIN_STEPS_PER_DEFECT macro steps of travel. A fit searches there (measure/fits.py)."""
+    from railcosim.scenario.effects import effect
+    from railcosim.vehicle.track import Corrugation, RailJoints
+
+    shortest = MIN_STEPS_PER_DEFECT * settings_of(scenario).macro_step_s * speed_m_s * (1 + 1e-6)
+    out = {}
+    for name, kind in (("rail_joints", RailJoints), ("rail_corrugation", Corrugation)):
+        p = effect(name).parameter(kind.SHORTEST)
+        out[name] = {kind.SHORTEST: (min(max(p.low, shortest), p.high), p.high)}
+    return out
+
+
 def _track_of(scenario: Scenario, length_m: float):
     """The track's irregularities without the rail defects (track_of adds them)."""
     from railcosim.vehicle.track import read_track_csv, synthetic_track
