@@ -47,6 +47,8 @@ def diagnose_seconds(workers: int, recalibration: bool = True) -> tuple[float, i
 
 
 def main() -> int:
+    from railcosim.scenario.effects import CATALOGUE
+
     p = argparse.ArgumentParser(prog="benchmarks/diagnose.py", description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=1)
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
@@ -56,7 +58,7 @@ def main() -> int:
              f"{statistics.median(compare_seconds() for _ in range(args.repeat)):.1f} s")]
     for w, recalibration in [(w, True) for w in args.workers] + [(max(args.workers), False)]:
         runs = [diagnose_seconds(w, recalibration) for _ in range(args.repeat)]
-        rows.append((f"diagnose{'' if recalibration else ' --nominal'}, 6 candidates, {w} worker"
+        rows.append((f"diagnose{'' if recalibration else ' --nominal'}, {len(CATALOGUE)} candidates, {w} worker"
                      f"{'s' if w > 1 else ''}", f"{statistics.median(r[0] for r in runs):.0f} s ({runs[0][1]} refit "
                      f"simulations" + (f", {runs[0][2]} for the recalibration)" if recalibration else ")")))
     machine = f"{platform.processor() or platform.machine()}, {platform.system()} {platform.release()}, " \

@@ -160,13 +160,25 @@ def run_case(name: str, folder: Path, seed: int = 0, footprints: dict | None = N
     t0 = time.perf_counter()
     s = diagnose_scenario(load_scenario(model), records, folder / "diagnosis", show_progress=False)
     top = s["ranking"][0]
+    # the expected effect's global stage (the best candidate's, for a control): how far a stricter screen could go
+    probe = next((c for c in s["ranking"] if c["name"] == expected), None) or top
     rec = s["recalibration"]["parameters"]
     named = all(abs(rec[factor]["factor"] / value - 1) <= 0.05 for factor, value in findings.items())
     return {"case": name, "seed": seed, "footprint_db": footprint, "baseline_db": s["overall_error_db"],
             "null_db": s["null_error_db"],
             "findings": s["recalibration"]["findings"], "claimed": s["claimed"] or "none",
             "values": s["claimed_values"], "error_ratio": top["error_ratio"] if s["claimed"] else None,
-            "as_expected": s["claimed"] == expected and named, "seconds": time.perf_counter() - t0}
+            "as_expected": s["claimed"] == expected and named, "seconds": time.perf_counter() - t0,
+            "global_ratio": probe.get("global_error_ratio"), "global_of": probe["name"], "expected": expected}
+
+
+def _global(r: dict) -> str:
+    """The error ratio the best point of a candidate's global stage reached: the expected effect's, else (a
+    control) the best candidate's, named."""
+    g = r.get("global_ratio")
+    if g is None or g != g:  # not fitted
+        return "-"
+    return f"{g:.2f}" if r["global_of"] == r["expected"] else f"{g:.2f} ({r['global_of']})"
 
 
 def _slug(name: str) -> str:
@@ -185,7 +197,7 @@ def main() -> int:
                                              "DIR (default: a temporary folder, removed)")
     args = p.parse_args()
     lines = ["| truth | seed | footprint | baseline error | null error | parameter findings | claimed | fitted | "
-             "error left | as expected | s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "error left | global stage | as expected | s |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     footprints: dict[str, float] = {}
     for name in args.cases or CASES:
         for seed in range(args.seeds):
@@ -202,7 +214,7 @@ def main() -> int:
             findings = "; ".join(f.replace(" of the scenario's", "") for f in r["findings"]) or "-"
             foot = f"{r['footprint_db']:.2f} dB" if r["footprint_db"] is not None else "-"
             lines.append(f"| {name} | {seed} | {foot} | {r['baseline_db']:.2f} dB | {r['null_db']:.2f} dB | "
-                         f"{findings} | {r['claimed']} | {values or '-'} | {left} | "
+                         f"{findings} | {r['claimed']} | {values or '-'} | {left} | {_global(r)} | "
                          f"{'yes' if r['as_expected'] else 'NO'} | {r['seconds']:.0f} |")
             print(lines[-1], flush=True)
     if args.out:

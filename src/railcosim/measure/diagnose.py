@@ -426,6 +426,7 @@ class Candidate:
     converged: bool = False          # the fit stopped at FIT_TOLERANCE, not at the end of its runs
     screened: bool = False           # no point of the fit's global stage lowered the error by fits.SCREEN: no local fit
     fitted: bool = True              # False: its signature spoke against it, so no fit could make it a claim
+    global_error_ratio: float = math.nan  # the best of the fit's global stage alone, over the null's
     uncertainty: dict = field(default_factory=dict)  # the fitted continuous parameters' standard uncertainties,
     #                                                  in their units (_uncertainty)
 
@@ -623,6 +624,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         c.step = r["step"]
         c.uncertainty = r.get("uncertainty", {})
         c.error_ratio = math.sqrt(c.rss / rss_null) if rss_null > 0 else 1.0
+        c.global_error_ratio = math.sqrt(r.get("global_rss", c.rss) / rss_null) if rss_null > 0 else 1.0
         c.delta_aic = n_cells * math.log(max(c.rss, 1e-300) / rss_null) + 2 * k
         c.delta_bic = n_cells * math.log(max(c.rss, 1e-300) / rss_null) + k * math.log(n_cells)
         c.cv_ratio, c.cv_blocks_better = _cross_validation(r["log"], null_blocks, linear)

@@ -225,6 +225,8 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
                   uncertainty=uncertainty)
     out["values"] = {**fixed, **out.pop("best")}
     out["failed"] = failed[0]
+    # the best of the global stage alone (its runs come first): what a screen on it would have seen
+    out["global_rss"] = min(float(np.sum(a ** 2)) for _, a, _, _ in log[:1 + _global_points(integers, values)])
     return out
 
 
