@@ -5,7 +5,7 @@ claimed and the recalibrated null should name the parameter. Prints one row per 
 and null errors, the parameter findings, what was claimed, with what, the error left, and whether that is what the
 truth holds.
 
-    python benchmarks/hidden_effects.py [CASE ...] [--seeds N] [--out FILE] [--keep DIR]
+    python benchmarks/hidden_effects.py [CASE ...] [--seeds N] [--first-seed K] [--out FILE] [--keep DIR]
 
 An effect smaller than what the mismatches and the noise leave is not claimed, and should not be: the table says
 which ones are, on this car and track (docs/measurements.md).
@@ -192,6 +192,7 @@ def main() -> int:
     names = ", ".join(CASES).replace("%", "%%")  # argparse formats help strings with %
     p.add_argument("cases", nargs="*", help=f"cases (default: all): {names}")
     p.add_argument("--seeds", type=int, default=1, help="noise realisations of each case (default 1)")
+    p.add_argument("--first-seed", type=int, default=0, help="the first of them (default 0): K, K+1, ...")
     p.add_argument("--out", type=Path, help="also write the table as Markdown here")
     p.add_argument("--keep", type=Path, help="keep each case's records, scenarios and diagnosis in a new folder of "
                                              "DIR (default: a temporary folder, removed)")
@@ -200,7 +201,7 @@ def main() -> int:
              "error left | global stage | as expected | s |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     footprints: dict[str, float] = {}
     for name in args.cases or CASES:
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             if args.keep:
                 folder = args.keep / f"{_slug(name)}-seed{seed}"
                 folder.mkdir(parents=True)  # a folder of an earlier run is not overwritten

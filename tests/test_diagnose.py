@@ -295,6 +295,28 @@ def test_the_refits_run_on_a_dask_cluster_as_they_do_here(tmp_path):
     assert there["ranking"][0]["rss"] == here["ranking"][0]["rss"]
 
 
+def _synthetic_target(monkeypatch, name: str, response, measured_blocks):
+    """A fit's target whose cells are *response(values)* against *measured_blocks* (blocks x cells), no simulation:
+    fit_candidate on it fits effect *name* to those cells."""
+    import numpy as np
+
+    from railcosim.measure import fits
+
+    blocks, cells = measured_blocks.shape
+    measured = measured_blocks.mean(axis=0)
+
+    class Target:
+        pass
+
+    target = Target()
+    target.blocks = blocks
+    target.sensors = lambda: np.arange(cells) % 6
+    monkeypatch.setattr(fits, "with_effects", lambda scenario, effects: effects[name])
+    monkeypatch.setattr(fits, "residual_cells",
+                        lambda v, target, fmus: (response(v) - measured, response(v)[None, :] - measured_blocks))
+    return target
+
+
 def _synthetic_out_of_round(monkeypatch, truth: dict, noise_db: float, seed: int, cells: int = 60, blocks: int = 3,
                             screen: bool = False):
     """fit_candidate on band errors that are a known function of an out-of-round wheel's order, amplitude and
@@ -317,16 +339,7 @@ def _synthetic_out_of_round(monkeypatch, truth: dict, noise_db: float, seed: int
     rng = np.random.default_rng(seed)
     measured_blocks = response(truth) + rng.normal(0.0, noise_db, (blocks, cells))
     measured = measured_blocks.mean(axis=0)
-
-    class Target:
-        pass
-
-    target = Target()
-    target.blocks = blocks
-    target.sensors = lambda: np.arange(cells) % 6
-    monkeypatch.setattr(fits, "with_effects", lambda scenario, effects: effects["wheel_out_of_roundness"])
-    monkeypatch.setattr(fits, "residual_cells",
-                        lambda v, target, fmus: (response(v) - measured, response(v)[None, :] - measured_blocks))
+    target = _synthetic_target(monkeypatch, "wheel_out_of_roundness", response, measured_blocks)
     start = {"order": 5, "amplitude": 1e-4, "phase_1": 0.0, "phase_2": math.pi / 2}
     null_rss = float(np.sum(measured ** 2)) if screen else None  # the null: no line at all
     return fits.fit_candidate("wheel_out_of_roundness", None, target, start, fits.FIT_EVALUATIONS,
@@ -475,17 +488,7 @@ def test_a_rail_defect_is_fitted_only_where_the_runs_can_follow_it(monkeypatch):
 
     truth = {"amplitude": 4e-5, "wavelength": 0.2}
     measured_blocks = response(truth) + np.random.default_rng(3).normal(0.0, 0.2, (blocks, cells))
-    measured = measured_blocks.mean(axis=0)
-
-    class Target:
-        pass
-
-    target = Target()
-    target.blocks = blocks
-    target.sensors = lambda: np.arange(cells) % 6
-    monkeypatch.setattr(fits, "with_effects", lambda scenario, effects: effects["rail_corrugation"])
-    monkeypatch.setattr(fits, "residual_cells",
-                        lambda v, target, fmus: (response(v) - measured, response(v)[None, :] - measured_blocks))
+    target = _synthetic_target(monkeypatch, "rail_corrugation", response, measured_blocks)
     start = {"amplitude": 1e-4, "wavelength": 0.1, "start": 0.0, "length": 0.0}  # a signature's guess too short
     fit = fits.fit_candidate("rail_corrugation", None, target, start, fits.FIT_EVALUATIONS,
                              Linear.none(cells, blocks), bounds=ranges["rail_corrugation"])
