@@ -14,6 +14,7 @@ which ones are, on this car and track (docs/measurements.md).
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import tempfile
 import time
@@ -182,7 +183,9 @@ def _global(r: dict) -> str:
 
 
 def _slug(name: str) -> str:
-    return "".join(c if c.isalnum() else "-" for c in name.lower()).strip("-")
+    """A folder name for case *name*: its words, its signs spelt out (+10 % and -10 % differ)."""
+    name = re.sub(r"-(?=\d)", " minus ", name.lower().replace("+", " plus "))
+    return "-".join("".join(c if c.isalnum() else " " for c in name).split())
 
 
 def main() -> int:
