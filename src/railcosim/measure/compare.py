@@ -171,7 +171,11 @@ def _band_edges(fs: float) -> list[tuple[float, float, float]]:
 
 def band_powers(x: np.ndarray, fs: float) -> np.ndarray:
     """Mean square (m2/s4) of *x* in each one-third-octave band (the PSD integrated over the band)."""
-    f, p = record_psd(x, fs)
+    return psd_band_powers(*record_psd(x, fs), fs)
+
+
+def psd_band_powers(f: np.ndarray, p: np.ndarray, fs: float) -> np.ndarray:
+    """band_powers of the PSD *p* at the frequencies *f* (record_psd's) of a record at *fs*."""
     df = f[1] - f[0]
     out = []
     for _, lo, hi in _band_edges(fs):
@@ -196,7 +200,11 @@ def noise_floor(measured: np.ndarray, simulated: np.ndarray, fs: float) -> float
     the motion is weak (the carbody above 25 Hz) the noise is most of what was measured, and the model of the
     measurement adds it (module docstring)."""
     f, pm = record_psd(measured, fs)
-    _, ps = record_psd(simulated, fs)
+    return psd_noise_floor(f, pm, record_psd(simulated, fs)[1], fs)
+
+
+def psd_noise_floor(f: np.ndarray, pm: np.ndarray, ps: np.ndarray, fs: float) -> float:
+    """noise_floor of the measured and simulated PSDs *pm*, *ps* at the frequencies *f* (record_psd's)."""
     top = (f >= NOISE_BAND[0] * fs) & (f <= NOISE_BAND[1] * fs)
     return max(float(np.median(pm[top] - ps[top])), 0.0) if top.any() else 0.0
 

@@ -608,28 +608,33 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
                 results.append(checkpoint.put(fut.result()))
                 bar.update(1)
     k_of = {name: len(effect(name).fitted) for name in names}
+
+    def set_criteria(c: Candidate, rss: float) -> None:
+        """The candidate's error and information criteria at its squared error *rss*, against the null's."""
+        k = k_of[c.name]
+        c.rss = rss
+        c.error_ratio = math.sqrt(rss / rss_null) if rss_null > 0 else 1.0
+        c.delta_aic = n_cells * math.log(max(rss, 1e-300) / rss_null) + 2 * k
+        c.delta_bic = n_cells * math.log(max(rss, 1e-300) / rss_null) + k * math.log(n_cells)
+        c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
+
     for c in cands.values():
-        if not c.fitted:
-            c.rss, c.error_ratio, c.step, c.cv_ratio, c.cv_blocks = rss_null, 1.0, null_step, 1.0, target.blocks
-            c.delta_aic, c.delta_bic = 2 * k_of[c.name], k_of[c.name] * math.log(n_cells)
-            c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
+        if not c.fitted:  # the null's own error: what a candidate adds nothing to
+            set_criteria(c, rss_null)
+            c.step, c.cv_ratio, c.cv_blocks = null_step, 1.0, target.blocks
             c.why_not = [f"its signature speaks against it ({c.signature:.2f}), so it was not fitted (name it with "
                          f"--candidates to fit it)"]
     for r in results:
         c = cands[r["name"]]
-        k = k_of[c.name]
-        c.values, c.rss, c.evaluations, c.failed = r["values"], r["rss"], len(r["log"]), r["failed"]
+        set_criteria(c, r["rss"])
+        c.values, c.evaluations, c.failed = r["values"], len(r["log"]), r["failed"]
         c.converged = r.get("converged", False)
         c.screened = r.get("screened", False)
         c.step = r["step"]
         c.uncertainty = r.get("uncertainty", {})
-        c.error_ratio = math.sqrt(c.rss / rss_null) if rss_null > 0 else 1.0
         c.global_error_ratio = math.sqrt(r.get("global_rss", c.rss) / rss_null) if rss_null > 0 else 1.0
-        c.delta_aic = n_cells * math.log(max(c.rss, 1e-300) / rss_null) + 2 * k
-        c.delta_bic = n_cells * math.log(max(c.rss, 1e-300) / rss_null) + k * math.log(n_cells)
         c.cv_ratio, c.cv_blocks_better = _cross_validation(r["log"], null_blocks, linear)
         c.cv_blocks = target.blocks
-        c.evidence = -c.delta_bic / 2 + math.log(max(c.signature, 1e-3))
         c.at_bound = _at_bound(c.name, c.values, bounds.get(c.name))
         checks = [(c.error_ratio <= CLAIM["error_ratio"], f"the error falls only to {c.error_ratio:.2f} of the "
                                                           f"null's (a claim needs {CLAIM['error_ratio']})"),

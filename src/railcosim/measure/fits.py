@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railcosim.measure.compare import (band_errors, band_powers, band_widths, noise_floor, segment,
-                                      simulate_channels)
+from railcosim.measure.compare import (band_errors, band_powers, band_widths, psd_band_powers, psd_noise_floor,
+                                      segment, simulate_channels)
+from railcosim.measure.spectra import record_psd
 from railcosim.scenario.effects import effect, with_effects
 from railcosim.scenario.files import Scenario
 
@@ -49,6 +50,7 @@ class Target:
     blocks: int
     measured: list[dict]          # per record: channel -> band powers
     measured_blocks: list[list]   # per record, per block: channel -> band powers
+    measured_psd: list[dict]      # per record: channel -> its PSD (record_psd), for each run's noise floor
 
     def sensors(self) -> np.ndarray:
         """The sensor of each cell (its index in the sensor map), in the order of cells_of: a sensor seen at two
@@ -65,9 +67,11 @@ class Target:
 def _target(sensor_map, measurements, comparisons) -> Target:
     shortest = min(m.duration for m in measurements)
     blocks = int(np.clip(shortest // 5.0, 2, 4))
-    t = Target(sensor_map, measurements, [c.offset_s for c in comparisons], [], [], blocks, [], [])
+    t = Target(sensor_map, measurements, [c.offset_s for c in comparisons], [], [], blocks, [], [], [])
     for m in measurements:
-        t.measured.append({n: band_powers(x, m.fs) for n, x in m.channels.items()})
+        psds = {n: record_psd(x, m.fs) for n, x in m.channels.items()}
+        t.measured_psd.append({n: p for n, (_, p) in psds.items()})
+        t.measured.append({n: psd_band_powers(f, p, m.fs) for n, (f, p) in psds.items()})
         t.measured_blocks.append([{n: band_powers(x[s], m.fs) for n, x in m.channels.items()}
                                   for s in t.block_slices(len(m.time))])
     # the fits keep the alignment, so each run need only reach the record's end
@@ -94,8 +98,9 @@ def cells_of(target: Target, sims: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     for i, (m, sim) in enumerate(zip(target.measurements, sims)):
         slices = target.block_slices(len(m.time))
         for name in m.channels:
-            noise = noise_floor(m.channels[name], sim[name], m.fs) * band_widths(m.fs)
-            whole.append(band_errors(target.measured[i][name], band_powers(sim[name], m.fs) + noise))
+            f, psd = record_psd(sim[name], m.fs)
+            noise = psd_noise_floor(f, target.measured_psd[i][name], psd, m.fs) * band_widths(m.fs)
+            whole.append(band_errors(target.measured[i][name], psd_band_powers(f, psd, m.fs) + noise))
             for b, s in enumerate(slices):
                 per_block[b].append(band_errors(target.measured_blocks[i][b][name],
                                                 band_powers(sim[name][s], m.fs) + noise))
@@ -216,7 +221,7 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     except _Budget:
         converged = False
     linear = evaluate.state["linear"]
-    best = _result(log, linear)["best"]
+    best = min(log, key=lambda item: float(np.sum(item[1] ** 2)))[0]
     # a screened candidate's best point is no optimum: no uncertainty, and no runs spent on one
     uncertainty = {} if screened else _uncertainty(best, continuous, evaluate, log, target.sensors(), linear,
                                                    len(e.fitted))

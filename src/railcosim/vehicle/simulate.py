@@ -68,7 +68,6 @@ def rail_defects(scenario: Scenario) -> tuple:
     in its effect parameter's range (the key that switches the effect on may be 0: none), and a dip's length or a
     corrugation's wavelength must pass a wheel in MIN_STEPS_PER_DEFECT macro steps at least."""
     from railcosim.scenario.effects import TRACK_KEYS, effect, present_values, track_switch
-    from railcosim.vehicle.track import Corrugation, RailJoints
 
     t = dict(scenario.get("track") or {})
     for name, keys in TRACK_KEYS.items():
@@ -80,8 +79,8 @@ def rail_defects(scenario: Scenario) -> tuple:
                 raise scenario.error(f"track.{key}", f"{value!r} is outside its range [{p.low:g}, {p.high:g}] m "
                                                      f"(the {parameter} of {name}{'; 0: none' if switch else ''})")
     # the catalogue's present values are the defects' fields
-    kinds = {"rail_joints": RailJoints, "rail_corrugation": Corrugation}
-    defects = {name: kind(**values) for name, kind in kinds.items() if (values := present_values(name, scenario.data))}
+    defects = {name: kind(**values) for name, kind in _defect_kinds().items()
+               if (values := present_values(name, scenario.data))}
     if defects:
         s = settings_of(scenario)
         speed = s.speed_kmh / 3.6
@@ -98,16 +97,22 @@ def rail_defects(scenario: Scenario) -> tuple:
     return defects.get("rail_joints"), defects.get("rail_corrugation")
 
 
+def _defect_kinds() -> dict:
+    """The catalogue's rail defects, by effect name: the track's class for each (vehicle/track.py)."""
+    from railcosim.vehicle.track import Corrugation, RailJoints
+
+    return {"rail_joints": RailJoints, "rail_corrugation": Corrugation}
+
+
 def followed_ranges(scenario: Scenario, speed_m_s: float) -> dict[str, dict[str, tuple[float, float]]]:
     """Per rail defect of the catalogue, the range of its shortest length along the rail (m) that runs of *scenario*
     at speeds up to *speed_m_s* (m/s) can follow (rail_defects refuses the rest): the effect parameter's range with
     its low end raised to MIN_STEPS_PER_DEFECT macro steps of travel. A fit searches there (measure/fits.py)."""
     from railcosim.scenario.effects import effect
-    from railcosim.vehicle.track import Corrugation, RailJoints
 
     shortest = MIN_STEPS_PER_DEFECT * settings_of(scenario).macro_step_s * speed_m_s * (1 + 1e-6)
     out = {}
-    for name, kind in (("rail_joints", RailJoints), ("rail_corrugation", Corrugation)):
+    for name, kind in _defect_kinds().items():
         p = effect(name).parameter(kind.SHORTEST)
         out[name] = {kind.SHORTEST: (min(max(p.low, shortest), p.high), p.high)}
     return out
