@@ -26,7 +26,8 @@ from railcosim.measure.spectra import record_psd
 from railcosim.measure.compare import comparison_summary, load_measurements, record_speed, run_comparisons
 from railcosim.vehicle.simulate import followed_ranges
 from railcosim.measure.fits import (DIFF_STEP, FIT_EVALUATIONS, FIT_TOLERANCE, GLOBAL_POINTS, GLOBAL_SEED, SCREEN,
-                                    _at_bound, _target, cells_of, fit_candidate, fit_pair, residual_cells)
+                                    _at_bound, _target, cells_of, fit_candidate, fit_job, pair_job,
+                                    residual_cells)
 from railcosim.measure.report import _cells_table
 from railcosim.scenario.effects import CATALOGUE, effect, present_values, unit_values
 from railcosim.scenario.files import Scenario
@@ -431,16 +432,6 @@ class Candidate:
     #                                                  in their units (_uncertainty)
 
 
-def _fit_job(job, fmus=None):
-    name, scenario, target, start, budget, linear, null_rss, bounds = job
-    return fit_candidate(name, scenario, target, start, budget, linear, fmus, null_rss=null_rss, bounds=bounds)
-
-
-def _pair_job(job, fmus=None):
-    names, scenario, target, fitted, budget, linear, bounds = job
-    return fit_pair(names, scenario, target, fitted, budget, linear, fmus, bounds)
-
-
 def _cells_job(job, fmus=None):
     """A run of the recalibration: its cells, or (None, None) for a set the units refuse or a run that diverged."""
     from railcosim.cosim.master import SimulationError
@@ -603,7 +594,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         todo = [job for job in jobs if job[0] not in {r["name"] for r in results}]
         with tqdm(total=len(jobs), initial=len(results), desc="refit", unit="effect", disable=not show_progress,
                   leave=False) as bar:
-            futures = [runs.submit(_fit_job, job) for job in todo]
+            futures = [runs.submit(fit_job, job) for job in todo]
             for fut in as_completed(futures):
                 results.append(checkpoint.put(fut.result()))
                 bar.update(1)
@@ -664,7 +655,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         if fit is None:
             fitted = {c.name: {k: v for k, v in c.values.items()} for c in (a, b)}
             with _Runs(scenario, workers, scheduler) as runs:
-                fit = checkpoint.put({**runs.submit(_pair_job, ((a.name, b.name), scenario, target, fitted,
+                fit = checkpoint.put({**runs.submit(pair_job, ((a.name, b.name), scenario, target, fitted,
                                                                 PAIR_EVALUATIONS, linear, bounds)).result(),
                                        "name": f"{PAIR}-{a.name}-{b.name}"})
         by_name = {r["name"]: r for r in results}

@@ -262,6 +262,18 @@ def fit_pair(names: tuple[str, str], scenario: Scenario, target: Target, fitted:
     return out
 
 
+def fit_job(job, fmus=None):
+    """fit_candidate on a diagnosis's job tuple, as its worker processes run it."""
+    name, scenario, target, start, budget, linear, null_rss, bounds = job
+    return fit_candidate(name, scenario, target, start, budget, linear, fmus, null_rss=null_rss, bounds=bounds)
+
+
+def pair_job(job, fmus=None):
+    """fit_pair on a diagnosis's job tuple."""
+    names, scenario, target, fitted, budget, linear, bounds = job
+    return fit_pair(names, scenario, target, fitted, budget, linear, fmus, bounds)
+
+
 def _integer_choices(integers: list, values: dict) -> list[list[int]]:
     """Each integer parameter's values the fit tries: its start (the signature's guess) and the neighbours."""
     return [sorted({int(values[p.name]) + d for d in (-1, 0, 1)} & set(range(int(p.low), int(p.high) + 1)))
