@@ -209,9 +209,9 @@ def _crash_on_bending(name, scenario, target, start, max_evaluations, linear=Non
     return _real_fit(name, scenario, target, start, max_evaluations, linear, fmus, **kwargs)
 
 
-from railcosim.measure import diagnose as _diagnose_module  # noqa: E402
+from railcosim.measure import fits as _fits_module  # noqa: E402  (fits.fit_job, the workers' job, calls it)
 
-_real_fit = _diagnose_module.fit_candidate
+_real_fit = _fits_module.fit_candidate
 
 
 def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_path, monkeypatch, caplog):
@@ -222,11 +222,11 @@ def test_a_diagnosis_killed_half_way_resumes_with_the_refits_it_finished(tmp_pat
     out = tmp_path / "diagnosis"
     kwargs = dict(workers=1, candidates=["lateral_buffer", "carbody_bending"], show_progress=False,
                   max_evaluations=3)
-    monkeypatch.setattr(_diagnose_module, "fit_candidate", _crash_on_bending)  # the workers are forked from here
+    monkeypatch.setattr(_fits_module, "fit_candidate", _crash_on_bending)  # the workers are forked from here
     with pytest.raises(RuntimeError, match="killed half way"):
         diagnose_scenario(scenario, [record], out, **kwargs)
     assert not out.exists() and len(list(tmp_path.glob(".diagnosis.refits/*-lateral_buffer.json"))) == 1
-    monkeypatch.setattr(_diagnose_module, "fit_candidate", _real_fit)
+    monkeypatch.setattr(_fits_module, "fit_candidate", _real_fit)
     caplog.clear()
     with caplog.at_level(logging.INFO, logger="railcosim"):  # a library call: the note goes to the logger
         summary = diagnose_scenario(scenario, [record], out, **kwargs)
