@@ -346,6 +346,53 @@ def _synthetic_out_of_round(monkeypatch, truth: dict, noise_db: float, seed: int
                               Linear.none(cells, blocks), null_rss=null_rss)
 
 
+def test_a_fit_in_a_narrow_bent_valley_walks_down_it_with_the_simplex(monkeypatch):
+    """Two parameters that trade against each other (a damper's knee and its rate above it) make the error a long,
+    narrow, bent valley. Least squares crawls along its floor, its linear model blind to the bend, and stops short
+    of the minimum when its runs are used up; the simplex after it (fits._simplex_fit) walks on down. Band errors
+    that are a known function of the two (no simulation), with noise: the fit ends at the minimum's error (found
+    by a long Nelder-Mead run on the same function) within 0.1 %, where least squares alone stays 0.5 % above it."""
+    import numpy as np
+    from scipy.optimize import minimize
+
+    from railcosim.measure import fits
+    from railcosim.measure.recalibrate import Linear
+
+    name = "damper_blowoff"
+    ps = fits.fitted_parameters(name)
+    rng = np.random.default_rng(1)
+    n = 80
+    across_pattern, along_pattern, cross_pattern = rng.normal(0.0, 1.0, (3, n))
+    noise = rng.normal(0.0, 0.3, n)
+    centre = np.array([fits._to_x(p, v) for p, v in zip(ps, (0.04, 0.35))])
+
+    def response(v: dict) -> np.ndarray:
+        along, w = np.array([fits._to_x(p, float(v[p.name])) for p in ps]) - centre
+        across = w + 0.8 * along + 12.0 * along ** 2  # zero on the valley's floor, a parabola on the 0-1 scale
+        return 3.0 * across * across_pattern + along * along_pattern + 0.4 * across * along * cross_pattern
+
+    measured = response({"knee_velocity": 0.04, "ratio": 0.35}) + noise
+    target = _synthetic_target(monkeypatch, name, response, measured[None, :])
+
+    def rss_at(x) -> float:
+        return float(np.sum((response({p.name: fits._from_x(p, xi) for p, xi in zip(ps, x)}) - measured) ** 2))
+
+    best = minimize(rss_at, centre, method="Nelder-Mead", options={"xatol": 1e-7, "fatol": 1e-10, "maxfev": 4000})
+
+    def fit():
+        return fits.fit_candidate(name, None, target, {"knee_velocity": 0.05, "ratio": 0.3}, fits.FIT_EVALUATIONS,
+                                  Linear.none(n, 1))
+
+    with_simplex = fit()
+    monkeypatch.setattr(fits, "SIMPLEX_EVALUATIONS", 0)
+    alone = fit()
+    assert with_simplex["rss"] <= 1.001 * best.fun, (with_simplex["values"], with_simplex["rss"], best.fun)
+    assert alone["rss"] >= 1.005 * best.fun, (alone["values"], alone["rss"], best.fun)
+    minimum = {p.name: fits._from_x(p, xi) for p, xi in zip(ps, best.x)}
+    for p in ps:
+        assert with_simplex["values"][p.name] == pytest.approx(minimum[p.name], rel=0.02)
+
+
 def test_a_fit_chooses_the_order_with_the_amplitude_and_phase_fitted_and_says_how_sure_it_is(monkeypatch):
     """The global stage and the joint choice of an integer (issue: the order was picked at the start amplitude,
     before the amplitude was fitted). From a neighbouring order's start, at the wrong amplitude and phase, the fit
@@ -353,7 +400,7 @@ def test_a_fit_chooses_the_order_with_the_amplitude_and_phase_fitted_and_says_ho
     spread of the estimates within a factor of 2, and each estimate lies within 3 of its own from the truth."""
     import numpy as np
 
-    from railcosim.measure.fits import FIT_EVALUATIONS
+    from railcosim.measure.fits import FIT_EVALUATIONS, SIMPLEX_EVALUATIONS
 
     truth = {"order": 4, "amplitude": 1.5e-4, "phase_2": 1.9}  # -1.9 looks the same: the spectra see |phase|
     fits = [_synthetic_out_of_round(monkeypatch, truth, 0.3, seed, screen=True) for seed in range(12)]
@@ -363,7 +410,8 @@ def test_a_fit_chooses_the_order_with_the_amplitude_and_phase_fitted_and_says_ho
         assert set(sd) == {"amplitude", "phase_2"}
         assert abs(v["amplitude"] - truth["amplitude"]) <= 3 * sd["amplitude"]
         assert abs(v["phase_2"] - truth["phase_2"]) <= 3 * sd["phase_2"]
-        assert len(fit["log"]) <= FIT_EVALUATIONS + 3 + 2 * 12  # the cap: nine points, three local fits
+        # the cap: nine points, three local fits, the simplex after them
+        assert len(fit["log"]) <= FIT_EVALUATIONS + 3 + 2 * 12 + SIMPLEX_EVALUATIONS
     for name in ("amplitude", "phase_2"):
         spread = float(np.std([f["values"][name] for f in fits], ddof=1))
         stated = float(np.mean([f["uncertainty"][name] for f in fits]))

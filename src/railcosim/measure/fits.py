@@ -30,6 +30,10 @@ GLOBAL_POINTS = 6           # the global stage's Latin hypercube over the fitted
 GLOBAL_SEED = 0             # the hypercube's seed: a diagnosis is repeatable, and its checkpoint valid
 DIFF_STEP = 0.03            # the finite-difference step on the fit's 0-1 scale, absolute (least squares' Jacobian
 #                             and the uncertainty's)
+SIMPLEX_EVALUATIONS = 12    # the simplex after least squares, with two or more continuous parameters (_simplex_fit):
+#                             its evaluations at most, the first simplex's (least squares' last Jacobian's) among them
+SIMPLEX_BELOW = 0.85        # ... for a fit whose error ratio to the null's is at most this after least squares: a
+#                             claim needs 0.75, and the simplex's gains on the benchmark's fits are a few per cent
 SCREEN = 0.02               # a candidate none of whose global stage's points lowers the null's squared error by this
 #                             fraction gets no local fit: it is far from a claim (which needs 0.44), and saves its runs
 
@@ -176,7 +180,7 @@ def _evaluator(scenario: Scenario, target: Target, effects_of, max_evaluations: 
         log.append((dict(values), absorbed, whole, blocks))
         return absorbed, whole, blocks
 
-    evaluate.state = state
+    evaluate.state, evaluate.log = state, log
     return evaluate, log, failed
 
 
@@ -211,13 +215,14 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     # combination of the integers' values after the first
     combinations = math.prod(len(c) for c in _integer_choices(integers, values))
     max_evaluations += (_global_points(integers, values) - GLOBAL_POINTS + 6 * max(0, len(continuous) - 2)
-                        + 12 * (combinations - 1))
+                        + 12 * (combinations - 1) + SIMPLEX_EVALUATIONS * (len(continuous) > 1))
     evaluate, log, failed = _evaluator(scenario, target, lambda v: {name: {**fixed, **v}}, max_evaluations, linear,
                                        fmus)
     converged, screened = True, False
     screen = None if null_rss is None else (1.0 - SCREEN) * null_rss
+    polish = None if null_rss is None else SIMPLEX_BELOW ** 2 * null_rss
     try:
-        screened = _fit_stages(values, integers, continuous, evaluate, screen)[1]
+        screened = _fit_stages(values, integers, continuous, evaluate, screen, polish)[1]
     except _Budget:
         converged = False
     linear = evaluate.state["linear"]
@@ -284,14 +289,15 @@ def _global_points(integers: list, values: dict) -> int:
     return max(GLOBAL_POINTS, 3 * math.prod(len(c) for c in _integer_choices(integers, values)))
 
 
-def _fit_stages(values: dict, integers: list, continuous: list, evaluate, screen: float | None = None
-                ) -> tuple[dict, bool]:
+def _fit_stages(values: dict, integers: list, continuous: list, evaluate, screen: float | None = None,
+                polish: float | None = None) -> tuple[dict, bool]:
     """The stages of a fit, on the band errors: the start and a Latin hypercube over the fitted parameters jointly
     (the surface can have several minima: a wheel's order and phase), then bounded least squares on the continuous
     parameters from the best point of each combination of the integers' values, so that the integers are chosen
-    with the continuous parameters fitted, not at their start values. No local fit when no point of the global
-    stage scores below *screen*. *evaluate* raises _Budget when the runs are used up. Returns the best values, and
-    whether the candidate was screened out."""
+    with the continuous parameters fitted, not at their start values; with two or more continuous parameters, the
+    simplex from the best local fit's end (_simplex_fit) when it scores *polish* or below. No local fit when no
+    point of the global stage scores below *screen*. *evaluate* raises _Budget when the runs are used up. Returns
+    the best values, and whether the candidate was screened out."""
     from scipy.stats import qmc
 
     def rss(trial: dict) -> float:
@@ -328,7 +334,41 @@ def _fit_stages(values: dict, integers: list, continuous: list, evaluate, screen
         fitted_rss = float(np.sum(evaluate(fitted, final=True)[0] ** 2))
         if fitted_rss < best[0]:
             best = (fitted_rss, fitted)
+    if len(continuous) > 1 and (polish is None or best[0] <= polish):
+        return _simplex_fit(best[1], continuous, evaluate), False
     return best[1], False
+
+
+def _simplex_fit(values: dict, continuous: list, evaluate) -> dict:
+    """Nelder and Mead's simplex (scipy.optimize.minimize, method "Nelder-Mead") on the squared band error from
+    least squares' end *values*, at most SIMPLEX_EVALUATIONS runs. Where two parameters trade against each other
+    (a damper's knee and its rate above it) the error has a long, narrow valley, and the band errors bend along
+    it: the linear model least squares steps by sees a rise where the error still falls, and it stops early (docs/
+    measurements.md, "Fits in a valley"). The simplex needs no model: it stretches along the valley and walks down
+    it. Its first simplex is least squares' last Jacobian's points, found in the log at no run. Returns the best
+    values found; *evaluate* may raise _Budget."""
+    from scipy.optimize import minimize
+
+    fixed = {k: v for k, v in values.items() if k not in {p.name for p in continuous}}
+    x0 = np.array([_to_x(p, float(values[p.name])) for p in continuous])
+
+    def at(x) -> dict:
+        return {**values, **{p.name: values[p.name] if abs(xi - xs) <= 1e-12 else _from_x(p, float(xi))
+                             for p, xi, xs in zip(continuous, x, x0)}}
+
+    def rss(x) -> float:
+        for old, absorbed, _, _ in evaluate.log:  # a point run before, to the rounding of the 0-1 scale
+            if all(old.get(k) == v for k, v in fixed.items()) and all(
+                    abs(_to_x(p, float(old[p.name])) - xi) <= 1e-9 for p, xi in zip(continuous, x)):
+                return float(np.sum(absorbed ** 2))
+        return float(np.sum(evaluate(at(x))[0] ** 2))
+
+    simplex = np.array([x0] + [x0 + _step(float(x0[i])) * np.eye(len(x0))[i] for i in range(len(x0))])
+    start = rss(x0)
+    result = minimize(rss, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(x0),
+                      options={"initial_simplex": simplex, "maxfev": SIMPLEX_EVALUATIONS, "xatol": FIT_TOLERANCE,
+                               "fatol": FIT_TOLERANCE * start})
+    return at(result.x) if result.fun < start else values
 
 
 def _local_fit(begin: dict, keyed: list, evaluate) -> dict:
