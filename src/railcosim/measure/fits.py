@@ -31,7 +31,8 @@ GLOBAL_SEED = 0             # the hypercube's seed: a diagnosis is repeatable, a
 DIFF_STEP = 0.03            # the finite-difference step on the fit's 0-1 scale, absolute (least squares' Jacobian
 #                             and the uncertainty's)
 SIMPLEX_EVALUATIONS = 12    # the simplex after least squares, with two or more continuous parameters (_simplex_fit):
-#                             its evaluations at most, the first simplex's (least squares' last Jacobian's) among them
+#                             its evaluations at most, the first simplex's (least squares' last Jacobian's) among
+#                             them, beyond least squares' cap
 SIMPLEX_BELOW = 0.85        # ... for a fit whose error ratio to the null's is at most this after least squares: a
 #                             claim needs 0.75, and the simplex's gains on the benchmark's fits are a few per cent
 SCREEN = 0.02               # a candidate none of whose global stage's points lowers the null's squared error by this
@@ -127,13 +128,17 @@ def _at_bound(name: str, values: dict, bounds: dict | None = None) -> list[str]:
     out = []
     for p in fitted_parameters(name, bounds):
         pname = p.name
-        periodic = p.unit == "rad" and abs((p.high - p.low) - 2 * math.pi) < 1e-6
-        if p.integer or periodic or pname not in values:
+        if p.integer or _periodic(p) or pname not in values:
             continue
         x = _to_x(p, float(values[pname]))
         if x < BOUND_MARGIN or x > 1 - BOUND_MARGIN:
             out.append(f"{pname} = {float(values[pname]):.4g} at the end of {p.low:g}-{p.high:g} {p.unit}")
     return out
+
+
+def _periodic(p) -> bool:
+    """A phase over a whole turn: its range has no end."""
+    return p.unit == "rad" and abs((p.high - p.low) - 2 * math.pi) < 1e-6
 
 
 def _to_x(p, value: float) -> float:
@@ -152,7 +157,8 @@ def _from_x(p, x: float) -> float:
 def _evaluator(scenario: Scenario, target: Target, effects_of, max_evaluations: int, linear, fmus):
     """*evaluate(values, final=False)*: the cells of the run of the model with the effects *effects_of(values)*,
     after the uncertain parameters' step (*linear*), the raw cells and the blocks; each run once, kept in *log*.
-    It raises _Budget past *max_evaluations* runs (except *final* ones). A set the units refuse, or a run that
+    It raises _Budget past *max_evaluations* runs (``state["budget"]``, which the simplex raises for its own runs;
+    *final* runs are not counted). A set the units refuse, or a run that
     diverged, scores 30 dB in every cell and is counted in *failed*[0]."""
     from railcosim.cosim.master import SimulationError
     from railcosim.fmi.units import UnitError
@@ -160,13 +166,13 @@ def _evaluator(scenario: Scenario, target: Target, effects_of, max_evaluations: 
 
     log: list[tuple[dict, np.ndarray, np.ndarray, np.ndarray]] = []
     failed = [0]
-    state = {"linear": linear}
+    state = {"linear": linear, "budget": max_evaluations}
 
     def evaluate(values: dict, final: bool = False):
         for old, absorbed, whole, blocks in log:
             if old == values:
                 return absorbed, whole, blocks
-        if len(log) >= max_evaluations and not final:
+        if len(log) >= state["budget"] and not final:
             raise _Budget
         try:
             whole, blocks = residual_cells(with_effects(scenario, effects_of(values)), target, fmus)
@@ -215,7 +221,7 @@ def fit_candidate(name: str, scenario: Scenario, target: Target, start: dict, ma
     # combination of the integers' values after the first
     combinations = math.prod(len(c) for c in _integer_choices(integers, values))
     max_evaluations += (_global_points(integers, values) - GLOBAL_POINTS + 6 * max(0, len(continuous) - 2)
-                        + 12 * (combinations - 1) + SIMPLEX_EVALUATIONS * (len(continuous) > 1))
+                        + 12 * (combinations - 1))
     evaluate, log, failed = _evaluator(scenario, target, lambda v: {name: {**fixed, **v}}, max_evaluations, linear,
                                        fmus)
     converged, screened = True, False
@@ -296,8 +302,9 @@ def _fit_stages(values: dict, integers: list, continuous: list, evaluate, screen
     parameters from the best point of each combination of the integers' values, so that the integers are chosen
     with the continuous parameters fitted, not at their start values; with two or more continuous parameters, the
     simplex from the best local fit's end (_simplex_fit) when it scores *polish* or below. No local fit when no
-    point of the global stage scores below *screen*. *evaluate* raises _Budget when the runs are used up. Returns
-    the best values, and whether the candidate was screened out."""
+    point of the global stage scores below *screen*. *evaluate* raises _Budget when the runs are used up (after
+    the simplex's, when least squares used up its own). Returns the best values, and whether the candidate was
+    screened out."""
     from scipy.stats import qmc
 
     def rss(trial: dict) -> float:
@@ -329,13 +336,21 @@ def _fit_stages(values: dict, integers: list, continuous: list, evaluate, screen
         return best[1], True
     if not continuous:
         return best[1], False
-    for begin in starts.values():
-        fitted = _local_fit(begin, [(p.name, p) for p in continuous], evaluate)
-        fitted_rss = float(np.sum(evaluate(fitted, final=True)[0] ** 2))
-        if fitted_rss < best[0]:
-            best = (fitted_rss, fitted)
+    used_up = False
+    try:
+        for begin in starts.values():
+            fitted = _local_fit(begin, [(p.name, p) for p in continuous], evaluate)
+            fitted_rss = float(np.sum(evaluate(fitted, final=True)[0] ** 2))
+            if fitted_rss < best[0]:
+                best = (fitted_rss, fitted)
+    except _Budget:  # least squares crawled to its cap (along a valley, often): the simplex goes on from its best
+        used_up = True
+        values, absorbed, _, _ = min(evaluate.log, key=lambda item: float(np.sum(item[1] ** 2)))
+        best = (float(np.sum(absorbed ** 2)), values)
     if len(continuous) > 1 and (polish is None or best[0] <= polish):
-        return _simplex_fit(best[1], continuous, evaluate), False
+        best = (None, _simplex_fit(best[1], continuous, evaluate))
+    if used_up:
+        raise _Budget
     return best[1], False
 
 
@@ -363,9 +378,16 @@ def _simplex_fit(values: dict, continuous: list, evaluate) -> dict:
                 return float(np.sum(absorbed ** 2))
         return float(np.sum(evaluate(at(x))[0] ** 2))
 
+    # the simplex keeps off the ends of the ranges (but a phase's): it walks a valley's floor, and where the floor
+    # is flat (a rate poorly told by the records) it would drift to an end and make the fit one stopped by its
+    # range (_at_bound) for a gain within the noise; an end least squares reached stays as it found it
+    bounds = [(0.0, 1.0) if _periodic(p) else (2 * BOUND_MARGIN, 1.0 - 2 * BOUND_MARGIN) for p in continuous]
+    if any(not lo <= x <= hi for x, (lo, hi) in zip(x0, bounds)):
+        return values
     simplex = np.array([x0] + [x0 + _step(float(x0[i])) * np.eye(len(x0))[i] for i in range(len(x0))])
     start = rss(x0)
-    result = minimize(rss, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(x0),
+    evaluate.state["budget"] = len(evaluate.log) + SIMPLEX_EVALUATIONS  # its own runs, after least squares' cap
+    result = minimize(rss, x0, method="Nelder-Mead", bounds=bounds,
                       options={"initial_simplex": simplex, "maxfev": SIMPLEX_EVALUATIONS, "xatol": FIT_TOLERANCE,
                                "fatol": FIT_TOLERANCE * start})
     return at(result.x) if result.fun < start else values
