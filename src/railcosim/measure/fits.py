@@ -345,13 +345,14 @@ def _fit_stages(values: dict, integers: list, continuous: list, evaluate, screen
                 best = (fitted_rss, fitted)
     except _Budget:  # least squares crawled to its cap (along a valley, often): the simplex goes on from its best
         used_up = True
-        values, absorbed, _, _ = min(evaluate.log, key=lambda item: float(np.sum(item[1] ** 2)))
-        best = (float(np.sum(absorbed ** 2)), values)
+        logged, absorbed, _, _ = min(evaluate.log, key=lambda item: float(np.sum(item[1] ** 2)))
+        best = (float(np.sum(absorbed ** 2)), logged)
+    fitted = best[1]
     if len(continuous) > 1 and (polish is None or best[0] <= polish):
-        best = (None, _simplex_fit(best[1], continuous, evaluate))
+        fitted = _simplex_fit(fitted, continuous, evaluate)
     if used_up:
         raise _Budget
-    return best[1], False
+    return fitted, False
 
 
 def _simplex_fit(values: dict, continuous: list, evaluate) -> dict:
