@@ -291,7 +291,7 @@ CATALOGUE: dict[str, Effect] = {e.name: e for e in (
     Effect("lateral_buffer", "lateral buffer contact", "Bogie",
            "The carbody meets the lateral buffers on the bogie once the lateral play (the gap) is used up.",
            "lateral only: a spiky residual with a high kurtosis, when the relative displacement exceeds the gap",
-           (Parameter("gap", "m", 0.002, 0.03, 0.01, "free lateral play before the buffer"),
+           (Parameter("gap", "m", 0.001, 0.03, 0.01, "free lateral play before the buffer"),
             Parameter("force_factor", "1", 0.1, 20.0, 1.0, "buffer force over that of eq. (10)")),
            ("gap", "force_factor"), _buffer_units, _buffer_present),
     Effect("suspension_friction", "friction in the secondary suspension", "Bogie",
