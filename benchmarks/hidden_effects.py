@@ -2,8 +2,8 @@
 noise (3 %, 5 % in the bending case) and mismatches (carbody 2 % lighter, primary 3 % stiffer), diagnosed against the
 flagship (or the model the case names); and controls, with parameters off and no effect, where nothing may be
 claimed and the recalibrated null should name the parameter. Prints one row per case and noise seed: the baseline
-and null errors, the parameter findings, what was claimed, with what, the error left, and whether that is what the
-truth holds.
+and null errors, the parameter findings, what was claimed, with what, the error left (over the null's, and over the
+model's as it stands), and whether that is what the truth holds.
 
     python benchmarks/hidden_effects.py [CASE ...] [--seeds N] [--first-seed K] [--out FILE] [--keep DIR]
 
@@ -169,6 +169,8 @@ def run_case(name: str, folder: Path, seed: int = 0, footprints: dict | None = N
             "null_db": s["null_error_db"],
             "findings": s["recalibration"]["findings"], "claimed": s["claimed"] or "none",
             "values": s["claimed_values"], "error_ratio": top["error_ratio"] if s["claimed"] else None,
+            # the claimed effect's error over the model's as it stands (the suite's test of a diagnosis, _accept)
+            "of_the_model": s["claimed_error_db"] / s["overall_error_db"] if s["claimed"] else None,
             "as_expected": s["claimed"] == expected and named, "seconds": time.perf_counter() - t0,
             "global_ratio": probe.get("global_error_ratio"), "global_of": probe["name"], "expected": expected}
 
@@ -201,7 +203,8 @@ def main() -> int:
                                              "DIR (default: a temporary folder, removed)")
     args = p.parse_args()
     lines = ["| truth | seed | footprint | baseline error | null error | parameter findings | claimed | fitted | "
-             "error left | global stage | as expected | s |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "error left | of the model's | global stage | as expected | s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     footprints: dict[str, float] = {}
     for name in args.cases or CASES:
         for seed in range(args.first_seed, args.first_seed + args.seeds):
@@ -215,10 +218,11 @@ def main() -> int:
             fitted = effect(r["claimed"]).fitted if r["claimed"] != "none" else ()
             values = ", ".join(f"{k} {v:.3g}" for k, v in (r["values"] or {}).items() if k in fitted)
             left = f"{r['error_ratio']:.2f}" if r["error_ratio"] is not None else "-"
+            model_left = f"{r['of_the_model']:.2f}" if r["of_the_model"] is not None else "-"
             findings = "; ".join(f.replace(" of the scenario's", "") for f in r["findings"]) or "-"
             foot = f"{r['footprint_db']:.2f} dB" if r["footprint_db"] is not None else "-"
             lines.append(f"| {name} | {seed} | {foot} | {r['baseline_db']:.2f} dB | {r['null_db']:.2f} dB | "
-                         f"{findings} | {r['claimed']} | {values or '-'} | {left} | {_global(r)} | "
+                         f"{findings} | {r['claimed']} | {values or '-'} | {left} | {model_left} | {_global(r)} | "
                          f"{'yes' if r['as_expected'] else 'NO'} | {r['seconds']:.0f} |")
             print(lines[-1], flush=True)
     if args.out:
