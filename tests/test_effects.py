@@ -155,3 +155,31 @@ def test_an_out_of_round_wheel_loads_the_rail_at_its_rotation_harmonic(contact_f
     f = np.fft.rfftfreq(len(q), h)
     assert f[np.argmax(spectrum)] == pytest.approx(order * V / (2 * math.pi * r0), abs=1.5)
     assert np.std(q) > 1000.0  # N: 0.1 mm against the contact and the rail bed is felt
+
+
+def test_the_benchmarks_hidden_truths_lie_inside_the_ranges_they_are_fitted_over():
+    """A truth at the end of its range cannot be fitted: least squares starts inside it, the simplex keeps off it,
+    and a fit that found it would be warned about as stopped by its range. The 2 mm buffer gap once sat on the
+    gap's lower end, and its fit stopped 15 % high (docs/measurements.md)."""
+    import importlib.util
+    import tomllib
+
+    from railcosim.common.quantities import to_si
+    from railcosim.measure.fits import _periodic, _to_x, fitted_parameters
+
+    spec = importlib.util.spec_from_file_location("hidden_effects", ROOT / "benchmarks" / "hidden_effects.py")
+    benchmark = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(benchmark)
+    checked = []
+    for case, (_, line, *_) in benchmark.CASES.items():
+        if line is None:
+            continue
+        for name, values in tomllib.loads(line).items():
+            for p in fitted_parameters(name):
+                if p.integer or _periodic(p) or p.name not in values:
+                    continue
+                value = values[p.name]
+                x = _to_x(p, to_si(value, p.unit) if isinstance(value, str) else float(value))
+                assert 0.05 <= x <= 0.95, f"{case}: {name}.{p.name} = {value} lies at {x:.3f} of {p.low:g}-{p.high:g}"
+                checked.append((case, p.name))
+    assert len(checked) >= 20  # every hidden effect's main parameter, and most of the others
