@@ -26,8 +26,9 @@ def _cells(job):
     return residual_cells(*job)
 
 
-def truth_error(folder: Path, workers: int = 2) -> dict:
-    """The truth's and the fit's error ratios over the recalibrated null's for the case kept in *folder*."""
+def truth_error(folder: Path, workers: int = 2) -> dict | str:
+    """The truth's and the fit's error ratios over the recalibrated null's for the case kept in *folder*, or why
+    there is nothing to compare."""
     from concurrent.futures import ProcessPoolExecutor
 
     import numpy as np
@@ -39,10 +40,12 @@ def truth_error(folder: Path, workers: int = 2) -> dict:
     from railcosim.scenario.files import load_scenario
 
     summary = json.loads((folder / "diagnosis" / "summary.json").read_text())
-    name = summary["claimed"] or summary["ranking"][0]["name"]
+    name = summary["claimed"]
+    if not name:
+        return "nothing was claimed"
     truth = present_values(name, load_scenario(folder / "truth.toml").data)
     if truth is None:
-        raise SystemExit(f"{folder}: the truth has no {name}: nothing to score")
+        return f"the truth has no {name}, which was claimed"
     scenario, sensor_map, measurements = load_measurements(load_scenario(folder / "model.toml"),
                                                            sorted(folder.glob("record_*.csv")))
     baseline = run_comparisons(scenario, sensor_map, measurements)
@@ -68,7 +71,10 @@ def main() -> int:
     print("| case | effect | the truth's error ratio | the fit's |\n|---|---|---|---|")
     for folder in args.folders:
         r = truth_error(folder, args.workers)
-        print(f"| {r['case']} | {r['effect']} | {r['truth_ratio']:.3f} | {r['fit_ratio']:.3f} |", flush=True)
+        if isinstance(r, str):
+            print(f"| {folder.name} | - | {r} | - |", flush=True)
+        else:
+            print(f"| {r['case']} | {r['effect']} | {r['truth_ratio']:.3f} | {r['fit_ratio']:.3f} |", flush=True)
     return 0
 
 
