@@ -162,7 +162,11 @@ def test_the_benchmarks_hidden_truths_lie_inside_the_ranges_they_are_fitted_over
     and a fit that found it would be warned about as stopped by its range. The 2 mm buffer gap once sat on the
     gap's lower end, and its fit stopped 15 % high (docs/measurements.md)."""
     import importlib.util
-    import tomllib
+
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10: the package's own fallback (pyproject.toml)
+        import tomli as tomllib
 
     from railcosim.common.quantities import to_si
     from railcosim.measure.fits import _periodic, _to_x, fitted_parameters
