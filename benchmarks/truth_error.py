@@ -20,12 +20,6 @@ import sys
 from pathlib import Path
 
 
-def _cells(job):
-    from railcosim.measure.fits import residual_cells
-
-    return residual_cells(*job)
-
-
 def truth_error(folder: Path, workers: int = 2) -> dict | str:
     """The truth's and the fit's error ratios over the recalibrated null's for the case kept in *folder*, or why
     there is nothing to compare."""
@@ -33,7 +27,8 @@ def truth_error(folder: Path, workers: int = 2) -> dict | str:
 
     import numpy as np
 
-    from railcosim.measure.compare import load_measurements, record_speed, run_comparisons
+    from railcosim.measure.compare import load_measurements, run_comparisons
+    from railcosim.measure.diagnose import _cells_job
     from railcosim.measure.fits import _target, cells_of
     from railcosim.measure.recalibrate import recalibrate
     from railcosim.scenario.effects import present_values, with_effects
@@ -49,13 +44,13 @@ def truth_error(folder: Path, workers: int = 2) -> dict | str:
     scenario, sensor_map, measurements = load_measurements(load_scenario(folder / "model.toml"),
                                                            sorted(folder.glob("record_*.csv")))
     baseline = run_comparisons(scenario, sensor_map, measurements)
-    target = _target(sensor_map, measurements, baseline)
-    target.speeds = [record_speed(scenario, m) for m in measurements]
+    target = _target(scenario, sensor_map, measurements, baseline)
     whole, blocks = cells_of(target, [c.simulated for c in baseline])
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        rec = recalibrate(scenario, whole, blocks, lambda models: list(pool.map(_cells, [(m, target) for m in models])),
+        rec = recalibrate(scenario, whole, blocks,
+                          lambda models: list(pool.map(_cells_job, [(m, target) for m in models])),
                           sensors=target.sensors())
-        (truth_whole, _), = pool.map(_cells, [(with_effects(scenario, {name: truth}), target)])
+        (truth_whole, _), = pool.map(_cells_job, [(with_effects(scenario, {name: truth}), target)])
     null = rec.linear.absorb(whole)[0]
     fit = next(c for c in summary["ranking"] if c["name"] == name)
     return {"case": folder.name, "effect": name, "truth": truth,

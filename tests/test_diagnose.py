@@ -269,7 +269,7 @@ def test_the_refits_run_on_a_dask_cluster_as_they_do_here(tmp_path):
     import numpy as np
     from distributed import Client, LocalCluster
 
-    from railcosim.measure.compare import load_measurements, record_speed, run_comparisons
+    from railcosim.measure.compare import load_measurements, run_comparisons
     from railcosim.measure.diagnose import _cells_job, _Runs, _target, cells_of, diagnose_scenario, residual_cells
 
     record = Path(__file__).resolve().parents[1] / "data" / "measurements" / "ride-test-80kmh.csv"
@@ -278,8 +278,7 @@ def test_the_refits_run_on_a_dask_cluster_as_they_do_here(tmp_path):
     here = diagnose_scenario(scenario, [record], tmp_path / "here", workers=1, **kwargs)
     scenario, sensor_map, measurements = load_measurements(scenario, [record])
     comparisons = run_comparisons(scenario, sensor_map, measurements)
-    target = _target(sensor_map, measurements, comparisons)
-    target.speeds = [record_speed(scenario, m) for m in measurements]
+    target = _target(scenario, sensor_map, measurements, comparisons)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         with _Runs(scenario, 1, client) as runs:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from railcosim.measure.spectra import record_psd
-from railcosim.measure.compare import comparison_summary, load_measurements, record_speed, run_comparisons
+from railcosim.measure.compare import comparison_summary, load_measurements, run_comparisons
 from railcosim.vehicle.simulate import followed_ranges
 from railcosim.measure.fits import (DIFF_STEP, FIT_EVALUATIONS, FIT_TOLERANCE, GLOBAL_POINTS, GLOBAL_SEED, SCREEN,
                                     _at_bound, _target, cells_of, fit_candidate, fit_job, pair_job,
@@ -541,8 +541,7 @@ def diagnose_scenario(scenario: Scenario, paths: list[str | Path], out_dir: str 
         log.info(note)
     scenario, sensor_map, measurements = load_measurements(scenario, paths, sensors)
     baseline = run_comparisons(scenario, sensor_map, measurements)
-    target = _target(sensor_map, measurements, baseline)
-    target.speeds = [record_speed(scenario, m) for m in measurements]
+    target = _target(scenario, sensor_map, measurements, baseline)
     base_whole, base_blocks = cells_of(target, [c.simulated for c in baseline])  # the comparison's runs
     rss0 = float(np.sum(base_whole ** 2))
     n_cells = base_whole.size

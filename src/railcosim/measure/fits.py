@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railcosim.measure.compare import (band_errors, band_powers, band_widths, psd_band_powers, psd_noise_floor,
-                                      segment, simulate_channels)
+                                      record_speed, segment, simulate_channels)
 from railcosim.measure.spectra import record_psd
 from railcosim.scenario.effects import effect, with_effects
 from railcosim.scenario.files import Scenario
@@ -69,10 +69,12 @@ class Target:
         return [slice(a, b) for a, b in zip(edges[:-1], edges[1:])]
 
 
-def _target(sensor_map, measurements, comparisons) -> Target:
+def _target(scenario: Scenario, sensor_map, measurements, comparisons) -> Target:
+    """What the fits of *scenario* aim at in *measurements*, aligned as the baseline's *comparisons* found them."""
     shortest = min(m.duration for m in measurements)
     blocks = int(np.clip(shortest // 5.0, 2, 4))
-    t = Target(sensor_map, measurements, [c.offset_s for c in comparisons], [], [], blocks, [], [], [])
+    speeds = [record_speed(scenario, m) for m in measurements]
+    t = Target(sensor_map, measurements, [c.offset_s for c in comparisons], speeds, [], blocks, [], [], [])
     for m in measurements:
         psds = {n: record_psd(x, m.fs) for n, x in m.channels.items()}
         t.measured_psd.append({n: p for n, (_, p) in psds.items()})
