@@ -252,3 +252,64 @@ def test_second_wheelset_sees_the_first_delayed_by_offset_over_speed():
     # a trailing wheelset cannot start before the track does
     with pytest.raises(ValueError, match="outside the track"):
         T.time_history(tr, v, t, offset_m=L)
+
+
+@pytest.mark.parametrize("n, ds", [(4, 1.0), (5, 0.3), (16001, 0.05)])
+def test_the_tracks_spline_is_scipys_not_a_knot_spline(n, ds):
+    """common.spline (numpy alone, for the import it saves before a run's first step) against
+    scipy.interpolate.CubicSpline on the same even grid: values and the first three derivatives, at the knots,
+    between them and at the ends, to 1e-12 of the data's range (each derivative's own range)."""
+    from scipy.interpolate import CubicSpline
+
+    from railcosim.common.spline import NotAKnotSpline, cubic_spline
+
+    rng = np.random.default_rng(n)
+    s = 10.0 + np.arange(n) * ds
+    y = np.cumsum(rng.standard_normal((n, 2)), axis=0)
+    ours, theirs = cubic_spline(s, y), CubicSpline(s, y)
+    assert isinstance(ours, NotAKnotSpline)
+    at = np.concatenate([s, np.sort(rng.uniform(s[0], s[-1], 3 * n))])
+    for nu in range(4):
+        expected = theirs(at, nu)
+        scale = np.ptp(expected, axis=0) + np.max(np.abs(expected), axis=0)
+        assert np.max(np.abs(ours(at, nu) - expected) / scale) < 1e-12, nu
+    # one curve, and an uneven grid: scipy's spline itself
+    assert ours(at[:5], 1).shape == (5, 2)
+    assert cubic_spline(s, y[:, 0])(at[:7]).shape == (7,)
+    uneven = s + np.linspace(0.0, 0.2 * ds, n) ** 2
+    assert isinstance(cubic_spline(uneven, y), CubicSpline)
+
+
+def test_the_irregularities_fft_length_is_scipys_fast_length():
+    """The FFT period of `irregularity` is scipy.fft.next_fast_len(n, real=True), computed without scipy.fft."""
+    from scipy.fft import next_fast_len
+
+    for n in [*range(1, 3000), 2**20 + 1, 3**12 - 1, 5**8 + 7, 1_000_003]:
+        assert T._five_smooth(n) == next_fast_len(n, real=True), n
+
+
+def test_a_runs_track_needs_no_scipy_before_its_first_step():
+    """The flagship's track realised and its wheelsets' time histories made, in a fresh process: no scipy module
+    is imported (it would cost the run 0.2-0.4 s before its first step; the evaluation's scipy.signal is imported
+    beside the stepping, common.preload)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    code = """
+import sys
+import numpy as np
+from railcosim.scenario.files import load_scenario
+from railcosim.vehicle.simulate import track_of
+from railcosim.vehicle.track import time_history
+scenario = load_scenario(sys.argv[1])
+track = track_of(scenario, 200.0)
+history = time_history(track, 22.2, np.arange(0.0, 5.0, 1e-3), offset_m=2.5, s_start_m=10.0)
+assert np.all(np.isfinite(history.vertical_rate)) and np.ptp(history.alignment) > 0
+print(sorted(m for m in sys.modules if m == "scipy" or m.startswith("scipy.")))
+"""
+    done = subprocess.run([sys.executable, "-c", code, str(root / "scenarios" / "straight-80kmh.toml")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]", done.stdout

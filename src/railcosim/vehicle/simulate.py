@@ -353,8 +353,10 @@ def simulate_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str |
         except SimulationError as e:
             failure, result = e, e.result
         finally:
+            waited = time.perf_counter()
             for p in preloading:
                 p.join()
+            waited = time.perf_counter() - waited
     loop_s, unit_s, stepping_s = result.wall_s, result.unit_s, result.loop_s
     if stepping_s is not None:
         phases["units_set_up_s"] = set_up + loop_s - stepping_s  # loading, instances, initialisation, the track's
@@ -362,6 +364,8 @@ def simulate_vehicle(vehicle, s: SimulationSettings, about: dict, out_dir: str |
         phases["stepping_s"] = stepping_s
     else:  # the master's Python loop times its run whole
         phases["master_run_s"] = set_up + loop_s
+    if preloading:  # the imports begun beside the stepping, where they outlast it
+        phases["preload_wait_s"] = waited
     by_unit = None
     if result.unit_s_by_instance:  # the instances' times summed per unit, by the unit's model name
         by_unit = {}

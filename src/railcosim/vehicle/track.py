@@ -263,9 +263,7 @@ def irregularity(spectrum: Callable, length_m: float, ds_m: float, seed,
     n = int(round(length_m / ds_m)) + 1
     s = np.arange(n) * ds_m
 
-    from scipy.fft import next_fast_len
-
-    m = next_fast_len(max(n, int(math.ceil(_PERIODS_OF_LONGEST * lam_hi / ds_m))), real=True)
+    m = _five_smooth(max(n, int(math.ceil(_PERIODS_OF_LONGEST * lam_hi / ds_m))))
     d_omega = 2 * math.pi / (m * ds_m)
     # lines 1..(m-1)//2 are plain cosines; the Nyquist line of an even m is left out (it cannot carry a phase)
     k = np.arange(1, (m - 1) // 2 + 1)
@@ -280,6 +278,22 @@ def irregularity(spectrum: Callable, length_m: float, ds_m: float, seed,
     X[k] = 0.5 * m * amplitude * np.exp(1j * phases)
     x = np.fft.irfft(X, n=m)[:n]
     return s, x
+
+
+def _five_smooth(n: int) -> int:
+    """The least 2^a 3^b 5^c >= n: scipy.fft.next_fast_len(n, real=True), the FFT lengths pocketfft takes fastest
+    for real data, without importing scipy.fft (0.2 s, before a run's first step)."""
+    best, power5 = None, 1
+    while power5 < 2 * n:
+        power35 = power5
+        while power35 < 2 * n:
+            m = power35
+            while m < n:
+                m *= 2
+            best = m if best is None else min(best, m)
+            power35 *= 3
+        power5 *= 5
+    return best
 
 
 @dataclass
@@ -332,9 +346,9 @@ class TrackIrregularities:
             raise ValueError(f"distance {np.min(s):.6g}..{np.max(s):.6g} m is outside the track "
                              f"{self.s[0]:.6g}..{self.s[-1]:.6g} m ({self.source or 'no source'})")
         if quantity not in self._splines:
-            from scipy.interpolate import CubicSpline
+            from railcosim.common.spline import cubic_spline
 
-            self._splines[quantity] = CubicSpline(self.s, getattr(self, quantity))
+            self._splines[quantity] = cubic_spline(self.s, getattr(self, quantity))
         return self._splines[quantity](np.clip(s, self.s[0], self.s[-1]), derivative)
 
     def rail_left_z(self, s, derivative: int = 0) -> np.ndarray:
