@@ -278,11 +278,24 @@ def ga_evaluations_per_second(workers: int, n: int = 6) -> float:
     return n / seconds
 
 
+# The process's own peak resident set (kB). Not getrusage's ru_maxrss: Linux carries into it the resident set of
+# the process it was forked from, before its exec (a child of this benchmark, grown to near 1 GB by the runs
+# before, reported 948 MB); /proc's VmHWM is the exec'd process's alone.
+PEAK_KB = ("def peak_kb():\n"
+           "    try:\n"
+           "        with open('/proc/self/status') as f:\n"
+           "            return int(next(l for l in f if l.startswith('VmHWM:')).split()[1])\n"
+           "    except (OSError, StopIteration):\n"
+           "        import resource, sys\n"
+           "        kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+           "        return kb // 1024 if sys.platform == 'darwin' else kb\n")
+
+
 def peak_memory_mb() -> float:
-    code = ("import resource, tempfile; from railcosim.scenario.files import load_scenario; "
+    code = (PEAK_KB + "import tempfile; from railcosim.scenario.files import load_scenario; "
             "from railcosim.vehicle.simulate import run_scenario; "
             f"run_scenario(load_scenario(r'{ROOT / 'scenarios' / 'straight-80kmh.toml'}'), tempfile.mkdtemp(), False); "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+            "print(peak_kb())")
     # the second of two fresh processes: the first builds a unit whose sources changed (the contact table's
     # search alone peaks near 1 GB), which is not the run's memory
     for _ in range(2):
