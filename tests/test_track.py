@@ -254,30 +254,34 @@ def test_second_wheelset_sees_the_first_delayed_by_offset_over_speed():
         T.time_history(tr, v, t, offset_m=L)
 
 
-@pytest.mark.parametrize("n, ds", [(4, 1.0), (5, 0.3), (16001, 0.05)])
+@pytest.mark.parametrize("n, ds", [(4, 1.0), (5, 0.3), (16001, 0.05), (112001, 0.05 / 7)])
 def test_the_tracks_spline_is_scipys_not_a_knot_spline(n, ds):
     """common.spline (numpy alone, for the import it saves before a run's first step) against
     scipy.interpolate.CubicSpline on the same even grid: values and the first three derivatives, at the knots,
-    between them and at the ends, to 1e-12 of the data's range (each derivative's own range)."""
+    between them and at the ends, to 1e-12 of the data's range (each derivative's own range); four curves solved
+    together, as a track's four quantities are. On a grid subdivided for rail defects (the last) too."""
     from scipy.interpolate import CubicSpline
 
-    from railcosim.common.spline import NotAKnotSpline, cubic_spline
+    from railcosim.common.spline import NotAKnotSpline, cubic_splines
 
     rng = np.random.default_rng(n)
     s = 10.0 + np.arange(n) * ds
-    y = np.cumsum(rng.standard_normal((n, 2)), axis=0)
-    ours, theirs = cubic_spline(s, y), CubicSpline(s, y)
-    assert isinstance(ours, NotAKnotSpline)
+    ys = [np.cumsum(rng.standard_normal(n)) for _ in range(3)] + [np.sin(s / (7 * ds))]
+    ours = cubic_splines(s, ys)
+    assert len(ours) == 4 and all(isinstance(spline, NotAKnotSpline) for spline in ours)
     at = np.concatenate([s, np.sort(rng.uniform(s[0], s[-1], 3 * n))])
-    for nu in range(4):
-        expected = theirs(at, nu)
-        scale = np.ptp(expected, axis=0) + np.max(np.abs(expected), axis=0)
-        assert np.max(np.abs(ours(at, nu) - expected) / scale) < 1e-12, nu
-    # one curve, and an uneven grid: scipy's spline itself
-    assert ours(at[:5], 1).shape == (5, 2)
-    assert cubic_spline(s, y[:, 0])(at[:7]).shape == (7,)
+    for spline, y in zip(ours, ys):
+        theirs = CubicSpline(s, y)
+        for nu in range(4):
+            expected = theirs(at, nu)
+            scale = np.ptp(expected) + np.max(np.abs(expected))
+            assert np.max(np.abs(spline(at, nu) - expected)) / scale < 1e-12, nu
+    # several curves in one spline; and an uneven grid: scipy's spline itself
+    both = NotAKnotSpline(s, np.column_stack(ys[:2]))
+    assert both(at[:5], 1).shape == (5, 2)
+    np.testing.assert_allclose(both(at[:7])[:, 1], ours[1](at[:7]), rtol=0, atol=1e-13 * np.ptp(ys[1]))
     uneven = s + np.linspace(0.0, 0.2 * ds, n) ** 2
-    assert isinstance(cubic_spline(uneven, y), CubicSpline)
+    assert all(isinstance(spline, CubicSpline) for spline in cubic_splines(uneven, ys))
 
 
 def test_the_irregularities_fft_length_is_scipys_fast_length():

@@ -3,7 +3,7 @@
 scipy.interpolate.CubicSpline computes the same spline (its default boundary condition); this module exists
 because importing scipy.interpolate costs 0.2-0.4 s (it pulls scipy.special, scipy.optimize and scipy's array
 API layer), and a car's run needs its track's spline before its first step: that import was a quarter of the
-flagship's stepping time, spent before it. `cubic_spline` gives this module's spline on an even grid (every
+flagship's stepping time, spent before it. `cubic_splines` gives this module's splines on an even grid (every
 track the package makes: synthesised, resampled from a measurement, subdivided for rail defects) and scipy's
 CubicSpline on any other. tests/test_track.py checks values and derivatives against CubicSpline's.
 
@@ -11,41 +11,49 @@ The slopes s_i at the knots solve the tridiagonal system of C2 continuity (de Bo
 1978, ch. IV; the same rows as scipy's), with the not-a-knot ends (the third derivative continuous across the
 second and the second-to-last knot). It is solved by the Thomas algorithm, without pivoting: on an even grid of
 spacing h the eliminated diagonal starts at h, 2h, 3.5h and tends to (2 + sqrt 3) h, the last not-a-knot row
-leaves about 0.46 h, so no pivot is small (scipy's banded solver pivots, for any grid).
+leaves about 0.46 h, so no pivot is small (scipy's banded solver pivots, for any grid). The elimination's pivots
+depend on the knots alone, a loop over the rows; the two substitutions are first-order linear recurrences, done
+for all curves at once by recursive doubling (Hillis and Steele, Data parallel algorithms, CACM 29, 1986): log2
+of the rows' count numpy steps, fewer once the recurrence's factors (about 0.27 each) have decayed below any
+effect. The same sums in another order: the result differs from a row-by-row substitution by rounding alone.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["NotAKnotSpline", "cubic_spline"]
+__all__ = ["NotAKnotSpline", "cubic_splines"]
 
 # spacings equal to this fraction of their mean count as an even grid
 EVEN_GRID_TOLERANCE = 1e-9
 
 
-def cubic_spline(x, y):
-    """The not-a-knot cubic spline through (x, y), called as ``spline(x, nu)`` for its *nu*-th derivative: this
-    module's on an even grid of four knots or more, else scipy.interpolate.CubicSpline's (the same spline)."""
+def cubic_splines(x, ys) -> list:
+    """The not-a-knot cubic spline through (x, y) for each y of *ys* (arrays of x's length), each called as
+    ``spline(x, nu)`` for its *nu*-th derivative: this module's on an even grid of four knots or more (solved
+    together: the elimination depends on the knots alone), else scipy.interpolate.CubicSpline's (the same spline)."""
     x = np.asarray(x, dtype=float)
     if x.ndim == 1 and x.size >= 4:
-        dx = np.diff(x)
         mean = (x[-1] - x[0]) / (x.size - 1)
-        if mean > 0 and np.max(np.abs(dx - mean)) <= EVEN_GRID_TOLERANCE * mean:
-            return NotAKnotSpline(x, y)
+        if mean > 0 and np.max(np.abs(np.diff(x) - mean)) <= EVEN_GRID_TOLERANCE * mean:
+            together = NotAKnotSpline(x, np.column_stack([np.asarray(y, dtype=float) for y in ys]))
+            return [together.column(j) for j in range(together.c.shape[2])]
     from scipy.interpolate import CubicSpline
 
-    return CubicSpline(x, y)
+    return [CubicSpline(x, y) for y in ys]
 
 
 class NotAKnotSpline:
-    """The not-a-knot cubic spline through (x_i, y_i), x an even grid (`cubic_spline` checks it), y of shape (n,)
-    or (n, m) (m curves on the same knots); four knots or more. ``spline(x, nu)`` is its *nu*-th derivative (0-3) at *x*, extrapolated
-    by the end pieces beyond the knots (the caller bounds x). The pieces' coefficients are in ``c`` as in
-    scipy.interpolate.PPoly: ``c[k, i]`` multiplies ``(x - x_i)^(3-k)``."""
+    """The not-a-knot cubic spline through (x_i, y_i), x an even grid (`cubic_splines` checks it), y of shape (n,)
+    or (n, m) (m curves on the same knots); four knots or more. ``spline(x, nu)`` is its *nu*-th derivative (0-3)
+    at *x*, extrapolated by the end pieces beyond the knots (the caller bounds x). The pieces' coefficients are in
+    ``c`` as in scipy.interpolate.PPoly: ``c[k, i]`` multiplies ``(x - x_i)^(3-k)``."""
 
-    def __init__(self, x, y):
+    def __init__(self, x, y, c: np.ndarray | None = None):
         x = np.asarray(x, dtype=float)
+        if c is not None:  # column(): a curve of a spline solved before
+            self.x, self.c = x, c
+            return
         y = np.asarray(y, dtype=float)
         if x.ndim != 1 or x.size < 4:
             raise ValueError(f"a not-a-knot spline needs at least 4 knots in a 1-D array, got shape {x.shape}")
@@ -56,6 +64,10 @@ class NotAKnotSpline:
             raise ValueError("the knots must be strictly increasing")
         self.x = x
         self.c = _coefficients(x, dx, y.reshape(x.size, -1)).reshape((4, x.size - 1) + y.shape[1:])
+
+    def column(self, j: int) -> "NotAKnotSpline":
+        """The spline of the curve y[:, j] alone."""
+        return NotAKnotSpline(self.x, None, np.ascontiguousarray(self.c[:, :, j]))
 
     def __call__(self, x, nu: int = 0) -> np.ndarray:
         if nu not in (0, 1, 2, 3):
@@ -96,24 +108,35 @@ def _coefficients(x: np.ndarray, dx: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _thomas(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """The tridiagonal system's solution for each column of *rhs* (n, m). A loop over the rows in Python floats:
-    the recurrence is sequential, and on lists it costs about 2 ms per 1000 rows and column."""
+    """The tridiagonal system's solution for each column of *rhs* (n, m)."""
     n = diag.size
     lo, di, up = lower.tolist(), diag.tolist(), upper.tolist()
-    pivot, ratio = [0.0] * n, [0.0] * n  # the eliminated diagonal, and upper over it
+    pivot, ratio = [0.0] * n, [0.0] * n  # the eliminated diagonal, and upper over it: a loop, in Python floats
     pivot[0] = di[0]
     ratio[0] = up[0] / pivot[0]
     for i in range(1, n):
         pivot[i] = di[i] - lo[i] * ratio[i - 1]
         ratio[i] = up[i] / pivot[i]
-    out = np.empty_like(rhs)
-    for j in range(rhs.shape[1]):
-        b = rhs[:, j].tolist()
-        z = [0.0] * n
-        z[0] = b[0] / pivot[0]
-        for i in range(1, n):
-            z[i] = (b[i] - lo[i] * z[i - 1]) / pivot[i]
-        for i in range(n - 2, -1, -1):
-            z[i] -= ratio[i] * z[i + 1]
-        out[:, j] = z
-    return out
+    pivot, ratio = np.array(pivot), np.array(ratio)
+    # forward: z_i = rhs_i / pivot_i - (lower_i / pivot_i) z_(i-1); back: s_i = z_i - ratio_i s_(i+1)
+    z = _recurrence(-lower / pivot, rhs / pivot[:, None])
+    return _recurrence(-ratio[::-1], z[::-1])[::-1]
+
+
+# a product of the recurrence's factors below this leaves no trace in the sums it multiplies
+NEGLIGIBLE = 1e-200
+
+
+def _recurrence(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x_i = b_i + a_i x_(i-1) (x_(-1) = 0) for each column of *b* (n, m), by recursive doubling: after the step of
+    offset d, (a_i, b_i) take x_i from x_(i-2d)."""
+    a, b = a.astype(float), b.astype(float)
+    a[0] = 0.0
+    d = 1
+    while d < a.size:
+        b[d:] = b[d:] + a[d:, None] * b[:-d]
+        a[d:] = a[d:] * a[:-d]
+        if not np.max(np.abs(a[d:])) > NEGLIGIBLE:
+            break
+        d *= 2
+    return b

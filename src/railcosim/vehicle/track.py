@@ -345,10 +345,10 @@ class TrackIrregularities:
         if s.size and (np.min(s) < self.s[0] - tol or np.max(s) > self.s[-1] + tol):
             raise ValueError(f"distance {np.min(s):.6g}..{np.max(s):.6g} m is outside the track "
                              f"{self.s[0]:.6g}..{self.s[-1]:.6g} m ({self.source or 'no source'})")
-        if quantity not in self._splines:
-            from railcosim.common.spline import cubic_spline
+        if not self._splines:  # the four at once: on an even grid they share their elimination
+            from railcosim.common.spline import cubic_splines
 
-            self._splines[quantity] = cubic_spline(self.s, getattr(self, quantity))
+            self._splines.update(zip(QUANTITIES, cubic_splines(self.s, [getattr(self, q) for q in QUANTITIES])))
         return self._splines[quantity](np.clip(s, self.s[0], self.s[-1]), derivative)
 
     def rail_left_z(self, s, derivative: int = 0) -> np.ndarray:
