@@ -282,6 +282,11 @@ def test_the_tracks_spline_is_scipys_not_a_knot_spline(n, ds):
     np.testing.assert_allclose(both(at[:7])[:, 1], ours[1](at[:7]), rtol=0, atol=1e-13 * np.ptp(ys[1]))
     uneven = s + np.linspace(0.0, 0.2 * ds, n) ** 2
     assert all(isinstance(spline, CubicSpline) for spline in cubic_splines(uneven, ys))
+    # the elimination is kept per grid: another grid of as many knots gets its own
+    other = 3.0 + np.arange(n) * 1.5 * ds
+    expected = CubicSpline(other, ys[0])(other + 0.4 * ds, 1)
+    np.testing.assert_allclose(cubic_splines(other, ys[:1])[0](other + 0.4 * ds, 1), expected, rtol=0,
+                               atol=1e-12 * (np.ptp(expected) + np.max(np.abs(expected))))
 
 
 def test_the_irregularities_fft_length_is_scipys_fast_length():

@@ -12,10 +12,11 @@ The slopes s_i at the knots solve the tridiagonal system of C2 continuity (de Bo
 second and the second-to-last knot). It is solved by the Thomas algorithm, without pivoting: on an even grid of
 spacing h the eliminated diagonal starts at h, 2h, 3.5h and tends to (2 + sqrt 3) h, the last not-a-knot row
 leaves about 0.46 h, so no pivot is small (scipy's banded solver pivots, for any grid). The elimination's pivots
-depend on the knots alone, a loop over the rows; the two substitutions are first-order linear recurrences, done
-for all curves at once by recursive doubling (Hillis and Steele, Data parallel algorithms, CACM 29, 1986): log2
-of the rows' count numpy steps, fewer once the recurrence's factors (about 0.27 each) have decayed below any
-effect. The same sums in another order: the result differs from a row-by-row substitution by rounding alone.
+depend on the knots alone: a loop over the rows, kept for the last grids. The two substitutions are first-order
+linear recurrences, done for all curves at once by recursive doubling (Hillis and Steele, Data parallel
+algorithms, CACM 29, 1986): log2 of the rows' count numpy steps, fewer once the recurrence's factors (about 0.27
+each) have decayed below any effect. The same sums in another order: the result differs from a row-by-row
+substitution by rounding alone.
 """
 
 from __future__ import annotations
@@ -89,42 +90,53 @@ class NotAKnotSpline:
 
 def _coefficients(x: np.ndarray, dx: np.ndarray, y: np.ndarray) -> np.ndarray:
     """The pieces' cubic coefficients (4, n - 1, m) from the knots' slopes."""
-    n = x.size
     slope = np.diff(y, axis=0) / dx[:, None]
-    # the rows: lower[i] s_{i-1} + diag[i] s_i + upper[i] s_{i+1} = rhs[i]
-    lower, diag, upper = np.zeros(n), np.zeros(n), np.zeros(n)
+    # the rows: lower[i] s_(i-1) + diag[i] s_i + upper[i] s_(i+1) = rhs[i]; rhs here, the rest in _elimination
     rhs = np.empty_like(y)
-    lower[1:-1], diag[1:-1], upper[1:-1] = dx[1:], 2.0 * (dx[:-1] + dx[1:]), dx[:-1]
     rhs[1:-1] = 3.0 * (dx[1:, None] * slope[:-1] + dx[:-1, None] * slope[1:])
     span = x[2] - x[0]
-    diag[0], upper[0] = dx[1], span
     rhs[0] = ((dx[0] + 2.0 * span) * dx[1] * slope[0] + dx[0] ** 2 * slope[1]) / span
     span = x[-1] - x[-3]
-    diag[-1], lower[-1] = dx[-2], span
     rhs[-1] = (dx[-1] ** 2 * slope[-2] + (2.0 * span + dx[-1]) * dx[-2] * slope[-1]) / span
-    s = _thomas(lower, diag, upper, rhs)
+    lower, pivot, ratio = _elimination(x, dx)
+    # forward: z_i = rhs_i / pivot_i - (lower_i / pivot_i) z_(i-1); back: s_i = z_i - ratio_i s_(i+1)
+    z = _recurrence(-lower / pivot, rhs / pivot[:, None])
+    s = _recurrence(-ratio[::-1], z[::-1])[::-1]
     t = (s[:-1] + s[1:] - 2.0 * slope) / dx[:, None]
     return np.stack([t / dx[:, None], (slope - s[:-1]) / dx[:, None] - t, s[:-1], y[:-1]])
 
 
-def _thomas(lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """The tridiagonal system's solution for each column of *rhs* (n, m)."""
-    n = diag.size
-    lo, di, up = lower.tolist(), diag.tolist(), upper.tolist()
-    pivot, ratio = [0.0] * n, [0.0] * n  # the eliminated diagonal, and upper over it: a loop, in Python floats
-    pivot[0] = di[0]
-    ratio[0] = up[0] / pivot[0]
-    for i in range(1, n):
-        pivot[i] = di[i] - lo[i] * ratio[i - 1]
-        ratio[i] = up[i] / pivot[i]
-    pivot, ratio = np.array(pivot), np.array(ratio)
-    # forward: z_i = rhs_i / pivot_i - (lower_i / pivot_i) z_(i-1); back: s_i = z_i - ratio_i s_(i+1)
-    z = _recurrence(-lower / pivot, rhs / pivot[:, None])
-    return _recurrence(-ratio[::-1], z[::-1])[::-1]
+# the eliminations of the last grids: a diagnosis's runs with rail defects each build a track of their own, on
+# the same subdivided grid, and the elimination's loop is most of a spline's cost there
+_ELIMINATIONS: dict = {}
 
 
-# a product of the recurrence's factors below this leaves no trace in the sums it multiplies
-NEGLIGIBLE = 1e-200
+def _elimination(x: np.ndarray, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The system's lower diagonal, and the Thomas algorithm's eliminated diagonal (pivot) and upper diagonal over
+    it (ratio), for the knots *x*: they depend on the knots alone. A loop over the rows, in Python floats."""
+    key = (x.size, x.tobytes())
+    if key not in _ELIMINATIONS:
+        n = x.size
+        lower, diag, upper = np.zeros(n), np.zeros(n), np.zeros(n)
+        lower[1:-1], diag[1:-1], upper[1:-1] = dx[1:], 2.0 * (dx[:-1] + dx[1:]), dx[:-1]
+        diag[0], upper[0] = dx[1], x[2] - x[0]
+        diag[-1], lower[-1] = dx[-2], x[-1] - x[-3]
+        lo, di, up = lower.tolist(), diag.tolist(), upper.tolist()
+        pivot, ratio = [0.0] * n, [0.0] * n
+        pivot[0] = di[0]
+        ratio[0] = up[0] / pivot[0]
+        for i in range(1, n):
+            pivot[i] = di[i] - lo[i] * ratio[i - 1]
+            ratio[i] = up[i] / pivot[i]
+        if len(_ELIMINATIONS) >= 4:
+            _ELIMINATIONS.clear()
+        _ELIMINATIONS[key] = (lower, np.array(pivot), np.array(ratio))
+    return _ELIMINATIONS[key]
+
+
+# a product of the recurrence's factors below this leaves no trace in the sums it multiplies: at about 0.27 a
+# row it weighs a value 70 rows back or more, and no track's slopes differ by 1e24 within that
+NEGLIGIBLE = 1e-40
 
 
 def _recurrence(a: np.ndarray, b: np.ndarray) -> np.ndarray:
