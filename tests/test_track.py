@@ -276,10 +276,10 @@ def test_the_tracks_spline_is_scipys_not_a_knot_spline(n, ds):
             expected = theirs(at, nu)
             scale = np.ptp(expected) + np.max(np.abs(expected))
             assert np.max(np.abs(spline(at, nu) - expected)) / scale < 1e-12, nu
-    # several curves in one spline; and an uneven grid: scipy's spline itself
-    both = NotAKnotSpline(s, np.column_stack(ys[:2]))
-    assert both(at[:5], 1).shape == (5, 2)
-    np.testing.assert_allclose(both(at[:7])[:, 1], ours[1](at[:7]), rtol=0, atol=1e-13 * np.ptp(ys[1]))
+    # a curve's spline does not depend on the curves solved with it; and an uneven grid: scipy's spline itself
+    two = cubic_splines(s, ys[:2])
+    assert two[1](at[:5], 1).shape == (5,)
+    np.testing.assert_allclose(two[1](at[:7]), ours[1](at[:7]), rtol=0, atol=1e-13 * np.ptp(ys[1]))
     uneven = s + np.linspace(0.0, 0.2 * ds, n) ** 2
     assert all(isinstance(spline, CubicSpline) for spline in cubic_splines(uneven, ys))
     # the elimination is kept per grid: another grid of as many knots gets its own

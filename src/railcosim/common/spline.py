@@ -34,41 +34,27 @@ def cubic_splines(x, ys) -> list:
     ``spline(x, nu)`` for its *nu*-th derivative: this module's on an even grid of four knots or more (solved
     together: the elimination depends on the knots alone), else scipy.interpolate.CubicSpline's (the same spline)."""
     x = np.asarray(x, dtype=float)
+    ys = [np.asarray(y, dtype=float) for y in ys]
+    if any(y.shape != x.shape for y in ys):
+        raise ValueError(f"each curve needs one value per knot ({x.shape}), got {[y.shape for y in ys]}")
     if x.ndim == 1 and x.size >= 4:
+        dx = np.diff(x)
         mean = (x[-1] - x[0]) / (x.size - 1)
-        if mean > 0 and np.max(np.abs(np.diff(x) - mean)) <= EVEN_GRID_TOLERANCE * mean:
-            together = NotAKnotSpline(x, np.column_stack([np.asarray(y, dtype=float) for y in ys]))
-            return [together.column(j) for j in range(together.c.shape[2])]
+        if mean > 0 and np.max(np.abs(dx - mean)) <= EVEN_GRID_TOLERANCE * mean:
+            c = _coefficients(x, dx, np.column_stack(ys))
+            return [NotAKnotSpline(x, np.ascontiguousarray(c[:, :, j])) for j in range(len(ys))]
     from scipy.interpolate import CubicSpline
 
     return [CubicSpline(x, y) for y in ys]
 
 
 class NotAKnotSpline:
-    """The not-a-knot cubic spline through (x_i, y_i), x an even grid (`cubic_splines` checks it), y of shape (n,)
-    or (n, m) (m curves on the same knots); four knots or more. ``spline(x, nu)`` is its *nu*-th derivative (0-3)
-    at *x*, extrapolated by the end pieces beyond the knots (the caller bounds x). The pieces' coefficients are in
-    ``c`` as in scipy.interpolate.PPoly: ``c[k, i]`` multiplies ``(x - x_i)^(3-k)``."""
+    """One curve of `cubic_splines` on its knots *x*: ``spline(x, nu)`` is its *nu*-th derivative (0-3) at *x*,
+    extrapolated by the end pieces beyond the knots (the caller bounds x). The pieces' coefficients *c* (4, n - 1)
+    are laid out as scipy.interpolate.PPoly's: ``c[k, i]`` multiplies ``(x - x_i)^(3-k)``."""
 
-    def __init__(self, x, y, c: np.ndarray | None = None):
-        x = np.asarray(x, dtype=float)
-        if c is not None:  # column(): a curve of a spline solved before
-            self.x, self.c = x, c
-            return
-        y = np.asarray(y, dtype=float)
-        if x.ndim != 1 or x.size < 4:
-            raise ValueError(f"a not-a-knot spline needs at least 4 knots in a 1-D array, got shape {x.shape}")
-        if y.shape[0] != x.size:
-            raise ValueError(f"y has {y.shape[0]} samples for {x.size} knots")
-        dx = np.diff(x)
-        if not np.all(dx > 0):
-            raise ValueError("the knots must be strictly increasing")
-        self.x = x
-        self.c = _coefficients(x, dx, y.reshape(x.size, -1)).reshape((4, x.size - 1) + y.shape[1:])
-
-    def column(self, j: int) -> "NotAKnotSpline":
-        """The spline of the curve y[:, j] alone."""
-        return NotAKnotSpline(self.x, None, np.ascontiguousarray(self.c[:, :, j]))
+    def __init__(self, x: np.ndarray, c: np.ndarray):
+        self.x, self.c = x, c
 
     def __call__(self, x, nu: int = 0) -> np.ndarray:
         if nu not in (0, 1, 2, 3):
@@ -77,8 +63,6 @@ class NotAKnotSpline:
         i = np.clip(np.searchsorted(self.x, x, side="right") - 1, 0, self.x.size - 2)
         u = x - self.x[i]
         a, b, c, d = (self.c[k][i] for k in range(4))
-        if self.c.ndim > 2:  # one curve per column: the offsets broadcast over them
-            u = u.reshape(u.shape + (1,) * (self.c.ndim - 2))
         if nu == 0:
             return ((a * u + b) * u + c) * u + d
         if nu == 1:
