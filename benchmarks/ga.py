@@ -1,10 +1,8 @@
 """Wall time of the GA on the flagship: python benchmarks/ga.py [--generations 400] [--workers 1 2] [--dask]
 
 Each run starts from an empty fitness cache (in a temporary folder), so the figure is that of a first run; it
-reports the wall time, the simulations run (and of them those run ahead, in a worker that a generation's last round
-left free, and how many of those a later generation used), the fitness requests, the cache hit rate, and the rounds:
-a generation with n simulations on w workers takes ceil(n / w) simulation times, as the next generation needs this
-one's fitness (what runs ahead runs beside the last of them, and is not counted in n).
+reports the wall time, the simulations run, the fitness requests, the cache hit rate, and the rounds: a generation
+with n simulations on w workers takes ceil(n / w) simulation times, as the next generation needs this one's fitness.
 The goal: the full 400 x 6 GA in at most 6 minutes with 2 workers on a 2-core machine (an earlier one, 15
 minutes, is met; docs/benchmarks.md).
 
@@ -33,9 +31,9 @@ def main() -> int:
     p.add_argument("--scenario", default=str(ROOT / "scenarios" / "straight-80kmh.toml"))
     p.add_argument("--dask", action="store_true", help="each worker count also on a Dask LocalCluster")
     args = p.parse_args()
-    print("| workers | on | generations | wall (min) | simulations | of them run ahead, used | requests | "
-          "cache hit rate | rounds | wall per round (s) | best Wz | best set |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| workers | on | generations | wall (min) | simulations | requests | cache hit rate | rounds | "
+          "wall per round (s) | best Wz | best set |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for w in args.workers:
         for on in ("local processes", "Dask LocalCluster") if args.dask else ("local processes",):
             with tempfile.TemporaryDirectory() as tmp:
@@ -43,7 +41,7 @@ def main() -> int:
             b = s["best_set"]
             rounds = sum(math.ceil(g["simulated"] / w) for g in s["generations"])
             print(f"| {w} | {on} | {args.generations} | {wall / 60:.1f} | {s['simulations_run']} | "
-                  f"{s.get('simulated_ahead', 0)}, {s.get('simulated_ahead_used', 0)} | {s['fitness_requests']} | {s['cache_hit_rate']:.0%} | {rounds} | {wall / max(rounds, 1):.2f} | "
+                  f"{s['fitness_requests']} | {s['cache_hit_rate']:.0%} | {rounds} | {wall / max(rounds, 1):.2f} | "
                   f"{s['best_wz']:.4f} | {b['diameter_mm']:.1f} mm, {b['length_cm'] / 100:.2f} m, "
                   f"{b['volume_l']:.1f} L |", flush=True)
     return 0

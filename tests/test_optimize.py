@@ -60,50 +60,6 @@ def test_same_seed_same_run_and_the_search_improves(tmp_path):
     assert c["generations"] != a["generations"]
 
 
-def on_two_workers(genomes, ahead=None):
-    """The surrogate on two workers as `Evaluator` runs them: where a generation's last round leaves a worker free,
-    it runs the first genome that *ahead* gives."""
-    out = surrogate(genomes)
-    if ahead is not None and len(genomes) % 2 == 1:
-        for g in ahead([genomes[-1]], {g: out[g] for g in genomes[:-1]})[:1]:
-            out[g] = {**surrogate([g])[g], "ahead": True}
-    return out
-
-
-def test_idle_workers_run_ahead_what_the_next_generation_needs_and_change_no_generation(tmp_path):
-    plain = run_ga(GAConfig(generations=40, seed=7), tmp_path / "plain", surrogate)
-    ahead = run_ga(GAConfig(generations=40, seed=7), tmp_path / "ahead", on_two_workers)
-    histories = [json.loads((tmp_path / name / "checkpoint.json").read_text())["state"]["history"]
-                 for name in ("plain", "ahead")]
-    assert [h["population"] for h in histories[0]] == [h["population"] for h in histories[1]]
-    assert ahead["best_wz"] == plain["best_wz"] and ahead["best_set"] == plain["best_set"]
-    # a generation of n simulations on two workers takes ceil(n / 2) simulation times
-    rounds = [sum(-(-g["simulated"] // 2) for g in s["generations"]) for s in (plain, ahead)]
-    assert rounds[1] <= 0.92 * rounds[0], rounds
-    assert ahead["simulated_ahead"] > 0 and ahead["simulated_ahead_used"] >= 0.8 * ahead["simulated_ahead"]
-    assert ahead["simulations_run"] <= plain["simulations_run"] + 0.2 * ahead["simulated_ahead"]
-
-
-def test_the_likeliest_next_genome_is_in_the_next_generation_whatever_the_running_ones_fitness():
-    from railcosim.optimization.ga import likely_next
-
-    config = GAConfig(seed=3)
-    population = [encode(40, 220, 40), encode(68, 648, 55), encode(20, 200, 80), encode(56, 344, 30),
-                  encode(32, 192, 48), encode(80, 40, 10)]
-    known = surrogate(population[:5])
-    rng = np.random.default_rng(3)
-    state = rng.bit_generator.state
-    likely = likely_next(population, known, [population[5]], config, rng)
-    assert rng.bit_generator.state == state  # the GA's generator is not drawn from
-    assert likely and not set(likely) & set(population[:5])
-    seen = [fitness_of(r["wz"]) for r in known.values()]
-    for wz in np.linspace(1.5 + 1 / max(seen), 1.5 + 1 / min(seen), 7):  # the running genome's Wz, across the range
-        fitness = np.array([fitness_of(known[g]["wz"]) for g in population[:5]] + [fitness_of(wz)])
-        trial = np.random.default_rng()
-        trial.bit_generator.state = state
-        assert likely[0] in next_generation(population, fitness, config, trial)
-
-
 def test_limits_make_big_sets_infeasible(tmp_path):
     s = run_ga(GAConfig(generations=10, seed=2, max_volume_l=60.0), tmp_path, surrogate)
     assert s["best_set"]["volume_l"] <= 60.0
@@ -223,49 +179,6 @@ def test_the_set_given_as_parameters_rides_as_the_unit_rebuilt_with_it(tmp_path)
     starts = {v.name: float(v.start) for v in read_model_description(str(exported), validate=True).modelVariables
               if v.name in values}
     assert starts == {k: float(v) for k, v in values.items()}
-
-
-def test_a_free_local_worker_runs_ahead_the_genome_it_is_given_and_caches_it(tmp_path, monkeypatch):
-    from railcosim.common.paths import scenarios_dir
-    from railcosim.optimization import evaluation
-    from railcosim.optimization.evaluation import Evaluator, FitnessCache
-
-    monkeypatch.setattr(evaluation, "AHEAD_WITHIN", 100.0)  # every free worker counts as idle: no timing here
-    genomes = [encode(40, 220, 40), encode(68, 648, 55), encode(20, 200, 80)]
-    later = encode(32, 192, 48)
-    asked = []
-
-    def ahead(running, found):
-        asked.append((running, sorted(found)))
-        return [genomes[0], later]  # a genome that is known already is passed over
-
-    cache = FitnessCache(tmp_path / "fitness.sqlite", "a test's")
-    with Evaluator(scenarios_dir() / "straight-80kmh.toml", SHORT, cache, workers=2) as evaluate:
-        out = evaluate(genomes, ahead=ahead)
-        assert set(out) == {*genomes, later}
-        assert out[later]["ahead"] and out[later]["simulated"] and not any("ahead" in out[g] for g in genomes)
-        # asked when the last of the three ran alone, with the other two's results (and again only if what ran
-        # ahead ended first, when nothing new is given)
-        running, found = asked[0]
-        assert len(running) == 1 and len(found) == 2 and set(running) | set(found) == set(genomes)
-        assert all(r == running for r, _ in asked)
-        calls = len(asked)
-        again = evaluate([later], ahead=ahead)
-    assert not again[later]["simulated"] and again[later]["wz"] == out[later]["wz"]  # from the cache
-    assert len(asked) == calls  # nothing ran, so nothing was run ahead
-
-
-def test_a_genome_runs_ahead_only_beside_one_that_has_just_started():
-    from railcosim.optimization.evaluation import AHEAD_WITHIN, Evaluator
-
-    e = Evaluator.__new__(Evaluator)  # the decision alone: no workers
-    now = __import__("time").perf_counter()
-    e._seconds = []
-    assert not e._idle_long({"f": ("g", now, False)})  # no evaluation's time known yet
-    e._seconds = [2.0, 2.2, 9.0]
-    assert e._idle_long({"f": ("g", now - 0.1, False)})
-    assert not e._idle_long({"f": ("g", now - 2.0 * AHEAD_WITHIN - 0.2, False)})  # it ends soon: no one waits
-    assert not e._idle_long({"f": ("g", now - 0.1, True)})  # only what runs ahead is left
 
 
 def test_a_failing_evaluation_is_recorded_not_fatal(tmp_path):

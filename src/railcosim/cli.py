@@ -295,9 +295,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         return 0
     summary = run.summary
     print(f"best: {summary['best_genome']} = {run.best.label()}: Wz {summary['best_wz']:.3f}; "
-          f"{summary['simulations_run']} simulations for {summary['fitness_requests']} fitness requests"
-          + (f" ({summary['simulated_ahead']} run ahead by idle workers, {summary['simulated_ahead_used']} of them "
-             "used)" if summary.get("simulated_ahead") else ""))
+          f"{summary['simulations_run']} simulations for {summary['fitness_requests']} fitness requests")
     if args.export:
         print(f"exported the tuned air spring to {run.export(args.export)}")
     print(f"wrote {Path(args.out) / 'summary.json'}")

@@ -26,7 +26,6 @@ import sqlite3
 import tempfile
 import time
 from pathlib import Path
-from typing import Callable
 
 from railcosim.optimization.genome import decode
 
@@ -37,9 +36,6 @@ __all__ = ["evaluate", "FitnessCache", "context_key", "Evaluator", "unit_files"]
 GA_KEYS = ("pipeDiameter", "pipeLength", "reservoirVolume")
 FIXED_UNITS = ("Bogie", "Carbody", "TrackContact")  # those the genome does not touch: a scenario may swap them
 GA_UNIT = "AirSpring"  # the unit whose parameters the genome sets: this repository's, even where a scenario swaps it
-AHEAD_WITHIN = 0.25
-"""A genome is run ahead (`Evaluator`'s *ahead*) only beside one that started less than this share of an
-evaluation's usual time before: it then ends about when that one does, and the generation does not wait for it."""
 
 
 def unit_files(names=FIXED_UNITS, scenario=None) -> dict[str, bytes]:
@@ -193,15 +189,8 @@ class Evaluator:
         self._files = {**unit_files(scenario=_checked(self.scenario_path, self.overrides)),
                        GA_UNIT: ensure_unit(GA_UNIT).read_bytes()}
         self._scattered = None  # the files on every Dask worker
-        self._seconds: list[float] = []  # each local evaluation's time, from its start to its result
 
-    def __call__(self, genomes: list[str], ahead: Callable[[list[str], dict[str, dict]], list[str]] | None = None
-                 ) -> dict[str, dict]:
-        """Results by genome ({"wz": ...} or {"error": ...}, with "simulated": whether it ran now). *ahead*: where a
-        local worker would stand idle while the last of *genomes* run (`AHEAD_WITHIN`), it is called with the
-        genomes still running and the results so far, and the first genome it gives that is not yet known runs
-        there; its result comes back too, with "ahead": True, and goes into the cache (a failure is dropped: it is
-        met again when the genome is needed)."""
+    def __call__(self, genomes: list[str]) -> dict[str, dict]:
         out, todo = {}, []
         for g in genomes:
             hit = self.cache.get(g) if self.cache else None
@@ -209,24 +198,18 @@ class Evaluator:
                 out[g] = {**hit, "simulated": False}
             else:
                 todo.append(g)
-        results, early = self._map(todo, ahead)
-        for result in results:
+        for result in self._map(todo):
             g = result["genome"]
             if "error" not in result and self.cache:
                 self.cache.put(g, result)
             out[g] = {**result, "simulated": True}
-        for g, result in early.items():
-            if self.cache:
-                self.cache.put(g, result)
-            out[g] = {**result, "simulated": True, "ahead": True}
         return out
 
-    def _map(self, genomes: list[str], ahead=None) -> tuple[list[dict], dict[str, dict]]:
-        """The results of *genomes* in order, and those run ahead by genome."""
+    def _map(self, genomes: list[str]) -> list[dict]:
         if not genomes:
-            return [], {}
+            return []
         args = (self.scenario_path, self.overrides)
-        if self.scheduler is not None:  # a cluster's idle workers are the cluster's to use: nothing run ahead
+        if self.scheduler is not None:
             try:
                 from distributed import Client
             except ImportError:
@@ -245,61 +228,21 @@ class Evaluator:
                     out.append(future.result())
                 except Exception as e:  # the evaluation took its worker down with it (KilledWorker), or Dask failed
                     out.append({"genome": g, "error": f"the evaluation ended its Dask worker: {type(e).__name__}: {e}"})
-            return out, {}
-        from concurrent.futures import FIRST_COMPLETED, wait
+            return out
         from concurrent.futures.process import BrokenProcessPool
 
-        pool = self._worker_pool()
-        queue, running = list(genomes), {}  # running: future -> (genome, when it started, run ahead)
-        out, early, crashed = {}, {}, []
-        while queue or running:
+        futures = [self._worker_pool().submit(_attempt, g, *args) for g in genomes]
+        out, crashed = {}, []
+        for g, future in zip(genomes, futures):
             try:
-                while queue and len(running) < self.workers:
-                    running[pool.submit(_attempt, queue[0], *args)] = (queue[0], time.perf_counter(), False)
-                    queue.pop(0)
-                if ahead is not None and not queue and len(running) < self.workers and self._idle_long(running):
-                    busy = {g for g, _, _ in running.values()}
-                    for g in ahead(sorted(g for g, _, early_run in running.values() if not early_run),
-                                   {g: r for g, r in out.items() if "wz" in r}):
-                        if len(running) >= self.workers:
-                            break
-                        if g not in out and g not in early and g not in busy and not (
-                                self.cache and self.cache.get(g) is not None):
-                            running[pool.submit(_attempt, g, *args)] = (g, time.perf_counter(), True)
-                            busy.add(g)
-            except BrokenProcessPool:  # a worker died: the rest are evaluated after the pool is replaced
-                crashed += queue
-                queue = []
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in done:
-                g, started, early_run = running.pop(future)
-                try:
-                    result = future.result()
-                except BrokenProcessPool:  # which evaluation crashed it is found below, each alone
-                    if not early_run:
-                        crashed.append(g)
-                    continue
-                self._seconds.append(time.perf_counter() - started)
-                if not early_run:
-                    out[g] = result
-                elif "error" not in result:
-                    early[g] = result
+                out[g] = future.result()
+            except BrokenProcessPool:  # a worker died (a unit crashed): which evaluation did it is found below
+                crashed.append(g)
         if crashed:
             self.close()
             for g in crashed:
                 out[g] = self._alone(g)
-        return [out[g] for g in genomes], early
-
-    def _idle_long(self, running: dict) -> bool:
-        """Whether a worker free now would stand idle long: a genome still running started less than AHEAD_WITHIN
-        of an evaluation's usual time ago (the median of the last 50), so that what runs ahead ends about when it
-        does."""
-        if not self._seconds or not running:
-            return False
-        recent = sorted(self._seconds[-50:])
-        usual = recent[len(recent) // 2]
-        now = time.perf_counter()
-        return any(now - started < AHEAD_WITHIN * usual for _, started, early_run in running.values() if not early_run)
+        return [out[g] for g in genomes]
 
     def _worker_pool(self, workers: int | None = None):
         """The run's pool of worker processes (or, with *workers*, a new one)."""

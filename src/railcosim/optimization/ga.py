@@ -7,12 +7,6 @@ gives one run, and a run checkpointed after every generation resumes to the same
 
 Limits (``max_volume_l``, ``max_length_cm``) make a set that needs more room than there is infeasible: its fitness
 is 0, so selection passes it by.
-
-A generation's simulations run in parallel, and the next generation needs all of their fitness. Where a worker
-would stand idle at a generation's end (an odd number of simulations on two workers), an evaluator that offers it
-(``evaluate_all(genomes, ahead=...)``: `evaluation.Evaluator`) asks `likely_next` for the genome the next generation
-will most likely simulate, and runs it there. The GA itself is unchanged: it reads every fitness from the results it
-has, whichever generation computed them, so a run gives the same generations with or without it.
 """
 
 from __future__ import annotations
@@ -30,8 +24,7 @@ import numpy as np
 from railcosim.optimization.genome import BITS, TABLE_10, decode, encode
 from railcosim.common.results import write_json
 
-__all__ = ["GAConfig", "run_ga", "run_pareto", "pareto_front", "fitness_of", "likely_next", "CheckpointError",
-           "check_resume"]
+__all__ = ["GAConfig", "run_ga", "run_pareto", "pareto_front", "fitness_of", "CheckpointError", "check_resume"]
 
 log = logging.getLogger(__name__)
 
@@ -114,40 +107,6 @@ def next_generation(population: list[str], fitness: np.ndarray, config: GAConfig
     return children
 
 
-def likely_next(population: list[str], known: dict[str, dict], running: list[str], config: GAConfig,
-                rng: np.random.Generator, tries: int = 9) -> list[str]:
-    """The genomes the next generation will most likely simulate, the likeliest first, while *running* (genomes of
-    this *population*) are still being evaluated: that generation made (`next_generation`, with a copy of the
-    GA's generator *rng*, which is left as it is) with the running genomes' fitness at *tries* values across the
-    range of the fitness in *known* (results by genome), and its genomes that will need a simulation (not known,
-    not running, feasible), by the number of those generations they are in. The roulette draws the same random
-    numbers whatever the fitness, so the next generation changes with the running genomes' fitness only where a
-    draw falls near a boundary that moves; most children do not."""
-    seen = [fitness_of(r.get("wz")) for r in known.values() if r.get("wz") is not None]
-    if not seen or not running:
-        return []
-    votes: dict[str, int] = {}
-    for guess in np.linspace(min(seen), max(seen), tries):
-        fitness = np.array([guess if g in running else fitness_of(known.get(g, {}).get("wz"))
-                            if _feasible(g, config) else 0.0 for g in population])
-        trial = np.random.default_rng()
-        trial.bit_generator.state = rng.bit_generator.state
-        for g in set(next_generation(population, fitness, config, trial)):
-            if g not in known and g not in running and _feasible(g, config):
-                votes[g] = votes.get(g, 0) + 1
-    return sorted(votes, key=lambda g: (-votes[g], g))
-
-
-def _offers_ahead(evaluate_all: Callable) -> bool:
-    """Whether *evaluate_all* takes an ``ahead`` function (its idle workers' work: `likely_next`)."""
-    import inspect
-
-    try:
-        return "ahead" in inspect.signature(evaluate_all).parameters
-    except (TypeError, ValueError):  # a callable without a signature
-        return False
-
-
 @dataclass
 class _State:
     generation: int
@@ -157,7 +116,6 @@ class _State:
     requests: int = 0
     runs: int = 0
     failures: list[dict] = field(default_factory=list)
-    ahead: list[str] = field(default_factory=list)  # genomes simulated ahead of the generation that needed them
 
 
 def _save(out: Path, config: GAConfig, state: _State) -> None:
@@ -236,33 +194,22 @@ def _run_ga(config: GAConfig, out: Path, evaluate_all: Callable[[list[str]], dic
     known: dict[str, dict] = {}
     for h in state.history:
         known.update(h["results"])
-    offers_ahead = _offers_ahead(evaluate_all)
     started = time.perf_counter()
     while state.generation < config.generations:
         state.requests += len(state.population)
         needed = sorted({g for g in state.population if g not in known and _feasible(g, config)})
-        simulated = ahead = 0
+        simulated = 0
         if needed:
-            if offers_ahead:
-                def likely(running: list[str], found: dict[str, dict]) -> list[str]:
-                    return likely_next(state.population, {**known, **found}, running, config, rng)
-
-                results = evaluate_all(needed, ahead=likely)
-            else:
-                results = evaluate_all(needed)
+            results = evaluate_all(needed)
             simulated = sum(1 for g in needed if results[g].get("simulated"))
-            early = [g for g, r in results.items() if g not in needed and r.get("simulated")]
-            ahead = len(early)
-            state.runs += simulated + ahead
-            state.ahead += early
+            state.runs += simulated
             known.update(results)
             state.failures += [{"genome": g, "error": r["error"], "generation": state.generation}
                                for g, r in results.items() if "error" in r]
         fitness = np.array([fitness_of(known.get(g, {}).get("wz")) if _feasible(g, config) else 0.0
                             for g in state.population])
         best = int(np.argmax(fitness))
-        record = {"generation": state.generation, "simulated": simulated, "ahead": ahead,
-                  "mean_fitness": float(fitness.mean()),
+        record = {"generation": state.generation, "simulated": simulated, "mean_fitness": float(fitness.mean()),
                   "best_fitness": float(fitness[best]), "best_genome": state.population[best],
                   "best_wz": known.get(state.population[best], {}).get("wz"), "population": list(state.population),
                   "results": {g: known[g] for g in state.population if g in known}}
@@ -291,10 +238,8 @@ def _summary(out: Path, config: GAConfig, state: _State, seconds: float) -> dict
                                                          "volume_l": s.volume_l},
         "best_wz": best["best_wz"], "simulations_run": state.runs, "fitness_requests": state.requests,
         "cache_hit_rate": 1.0 - state.runs / max(1, state.requests),
-        "simulated_ahead": len(state.ahead),
-        "simulated_ahead_used": len(set(state.ahead) & {g for h in state.history for g in h["population"]}),
-        "generations": [{k: h.get(k) for k in ("generation", "simulated", "ahead", "mean_fitness", "best_fitness",
-                                               "best_wz", "best_genome")} for h in state.history],
+        "generations": [{k: h.get(k) for k in ("generation", "simulated", "mean_fitness", "best_fitness", "best_wz",
+                                               "best_genome")} for h in state.history],
         "final_population": table, "failures": state.failures, "config": asdict(config), "wall_s": seconds,
     }
     write_json(out / "summary.json", summary)
@@ -333,10 +278,8 @@ def run_pareto(config: GAConfig, volumes_l: list[float], out_dir: str | Path, ev
 def _run_pareto(config: GAConfig, volumes_l: list[float], out: Path, evaluate_all, resume: bool, progress) -> dict:
     seen: dict[str, dict] = {}
 
-    offers_ahead = _offers_ahead(evaluate_all)
-
-    def remember(genomes, ahead=None):
-        results = evaluate_all(genomes, ahead=ahead) if offers_ahead else evaluate_all(genomes)
+    def remember(genomes):
+        results = evaluate_all(genomes)
         seen.update({g: r for g, r in results.items() if "wz" in r})
         return results
 
