@@ -7,10 +7,12 @@ while the machine's other core is, in turn:
 - spinning: a pure Python loop in a process pinned to it (work that shares nothing with the run: no memory, no
   files, no lock);
 - reading the clock: the same loop calling time.time() (as timers and progress bars do);
-- running the flagship too, in a process pinned to it (what two GA workers, or the command's drawing beside its
-  run, do).
+- running the flagship too, in a process pinned to it (what two GA workers do).
 
-The four alternate within each round, so that the machine's drift falls on all three alike. Printed: every
+The command's drawing of its figures beside the loop is not among them: it rasterises and compresses figures of
+1-2 MB, and it slowed the pinned loop by 16 % where none of these did (docs/benchmarks.md, stop 37).
+
+The four alternate within each round, so that the machine's drift falls on all four alike. Printed: every
 round, then each case's median and its ratio to the idle one. On a machine whose two cores run independently the
 ratios are 1; where they share a physical core (two hardware threads of one core, or virtual processors the host
 places so), work beside the loop slows it, and parallel work gains less than the number of cores says.
@@ -69,7 +71,10 @@ def main() -> int:
     from railcosim.scenario.files import load_scenario
 
     scenario = load_scenario(SCENARIO)
-    loop_s(scenario)  # the units built and loaded, the track's histories kept: every measured run is warm
+    # the units built, the wheel's flange angle kept and the evaluation's modules imported (this first run goes to
+    # a child beside those imports, so its unpacked units and histories go with it: the next run sets them up
+    # again); what is measured, the stepping loop, comes after the set-up either way
+    loop_s(scenario)
     cases = {"idle": None, "spinning": SPIN, "reading the clock": CLOCK, "running the flagship": FLAGSHIP}
     times = {name: [] for name in cases}
     for k in range(args.rounds):
