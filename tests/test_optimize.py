@@ -131,6 +131,8 @@ def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cache
     assert all(sorted(Path(p).name for p in paths) == ["AirSpring.fmu", "Bogie.fmu", "Carbody.fmu", "TrackContact.fmu"]
                and not any(p.startswith(build) for p in paths) for sets in written.values() for paths in sets)
     assert all(first[g]["simulated"] and "error" not in first[g] for g in genomes)
+    # each says what its loop took, a part of the evaluation's time (benchmarks/ga.py's floor)
+    assert all(0.0 < first[g]["stepping_s"] < first[g]["seconds"] for g in genomes)
     assert first[genomes[0]]["wz"] == serial[genomes[0]]["wz"]  # the same run, wherever it runs
     assert first[genomes[1]]["wz"] > first[genomes[0]]["wz"]    # set 6 rides worse than the normal set
     assert not any(again[g]["simulated"] for g in genomes) and again[genomes[1]]["wz"] == first[genomes[1]]["wz"]

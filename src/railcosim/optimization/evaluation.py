@@ -116,8 +116,10 @@ def evaluate(genome: str, scenario_path: str, overrides: list[str], units: dict[
         summary = run_scenario(load_scenario(scenario_path, list(overrides) + sets), Path(tmp) / "run",
                                show_progress=False, fmus=units, artifacts=False,
                                time_units=False)  # the units' own seconds are not wanted here: 5 % of the loop
+    # seconds: the evaluation whole, in its process; stepping_s: of that, the C kernel's stepping loop alone (what
+    # no change outside the units can shorten: benchmarks/ga.py's floor)
     return {"genome": genome, "wz": summary["wz_vertical_mean"], "wz_lateral": summary["wz_lateral_mean"],
-            "seconds": time.perf_counter() - started}
+            "seconds": time.perf_counter() - started, "stepping_s": summary["stepping_s"]}
 
 
 class FitnessCache:
