@@ -1,5 +1,5 @@
 """The contact unit's cost, today's against an earlier commit's: python benchmarks/contact_unit.py
-[--against 484ac52] [--check REV] [--duration 10] [--repeat 5] [--side-by-side N] [--interleaved N]
+[--against 484ac52] [--check REV] [--duration 10] [--repeat 5] [--side-by-side N] [--interleaved N] [--processes P]
 
 Two measures, each for today's TrackContact and for the one built from the sources of --against (a git worktree of
 that commit, built by that commit's own build.py):
@@ -25,9 +25,10 @@ difference measured).
 sources and today's flags, as an FMU's binary is), loaded side by side; N rounds, each a pass over every state by
 one unit and then by the other (the order alternating), less a pass that only copies the states in. A round's
 figure is the ratio of its two passes, about 15 ms apart, so a change of the machine's speed slower than that
-cancels. The rounds are spread over five such processes (where the loader places the two libraries moves one
-against the other in some processes); the median and quartiles over all rounds, each process's median, and each
-unit's median and fastest ns per call. One core, no other program.
+cancels. The rounds are spread over --processes such processes (15; where the loader places the two libraries
+moves one against the other by up to a third in some processes, the same all through a process); the median and
+quartiles over all rounds, each process's median and the median of those, and each unit's median and fastest ns
+per call. One core, no other program.
 
 ``--check REV``: today's unit and REV's on the same recorded states, the largest difference of every derivative and
 wheel force relative to its range over the rows, and of the flagship's Wz: what a change that should not change
@@ -180,13 +181,10 @@ int main(int argc, char **argv) {
 """
 
 
-PROCESSES = 5
-
-
-def interleaved(today: Path, other: Path, rounds: int) -> dict:
+def interleaved(today: Path, other: Path, rounds: int, processes: int = 15) -> dict:
     """The ratio other / today of the two units' seconds per call in one process (`DRIVER`), *rounds* rounds
-    spread over PROCESSES processes: the median and quartiles over the rounds, each process's median, and each
-    unit's median and fastest ns per call."""
+    spread over *processes* processes: the median and quartiles over the rounds, each process's median and their
+    median, and each unit's median and fastest ns per call."""
     from railcosim.fmi.build import _compiler, compile_flags, fmi_include_dir
 
     libraries = []
@@ -199,11 +197,12 @@ def interleaved(today: Path, other: Path, rounds: int) -> dict:
     (today / "driver.c").write_text(DRIVER)
     subprocess.run([_compiler(), "-O2", "driver.c", "-o", "driver", "-ldl"], cwd=today, check=True,
                    capture_output=True, text=True)
-    # in several processes: where the loader puts the two libraries (address randomisation) moves one against the
-    # other by up to a third in some processes, the same all through a process
+    # in many processes: where the loader puts the two libraries (address randomisation) moves one against the
+    # other by up to a third in some processes, the same all through a process (two copies of one unit: 0.84 to
+    # 1.29 in ten processes, 1.01 to 1.12 with the randomisation off), so each process is one draw of the placement
     per_process, seconds = [], []
-    for _ in range(PROCESSES):
-        out = subprocess.run([str(today / "driver"), *libraries, "rows.bin", str(max(1, rounds // PROCESSES))],
+    for _ in range(processes):
+        out = subprocess.run([str(today / "driver"), *libraries, "rows.bin", str(max(1, rounds // processes))],
                              cwd=today, check=True, capture_output=True, text=True).stdout.split()
         these = np.array(out, dtype=float).reshape(-1, 2)
         per_process.append(float(np.median(these[:, 1] / these[:, 0])))
@@ -212,7 +211,7 @@ def interleaved(today: Path, other: Path, rounds: int) -> dict:
     ratios = seconds[:, 1] / seconds[:, 0]
     q1, median, q3 = np.percentile(ratios, [25, 50, 75])
     return {"rounds": len(ratios), "median": float(median), "quartiles": [float(q1), float(q3)],
-            "median_per_process": per_process,
+            "median_per_process": per_process, "median_of_processes": float(np.median(per_process)),
             "ns_per_call": {"today": 1e9 * float(np.median(seconds[:, 0])),
                             "other": 1e9 * float(np.median(seconds[:, 1]))},
             "fastest_ns_per_call": {"today": 1e9 * float(seconds[:, 0].min()),
@@ -361,6 +360,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--interleaved", type=int, metavar="N", default=0,
                         help="also run the two units in one process in N alternating rounds (robust to the "
                              "machine's drift)")
+    parser.add_argument("--processes", type=int, metavar="P", default=15,
+                        help="the interleaved rounds spread over P processes, each a draw of where the loader "
+                             "places the two units (default 15)")
     parser.add_argument("--states", type=Path, help="keep the recorded states in this .npz, and read them from it "
                                                     "when it exists (for repeated runs while changing the unit)")
     args = parser.parse_args(argv)
@@ -392,7 +394,8 @@ def main(argv: list[str] | None = None) -> int:
                 raise SystemExit("--side-by-side needs cores 0 and 1 for this process")
             out["side_by_side_speedup"] = side_by_side(programs["today"], programs[args.against], args.side_by_side)
         if args.interleaved:
-            out["interleaved_speedup"] = interleaved(programs["today"], programs[args.against], args.interleaved)
+            out["interleaved_speedup"] = interleaved(programs["today"], programs[args.against], args.interleaved,
+                                                     args.processes)
         if not args.no_car:
             car = {"today": [], args.against: []}
             for _ in range(args.repeat):  # interleaved, so that a load on the machine weighs on both alike
