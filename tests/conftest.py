@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 
 import pytest
 
-# units that commands build on demand go to a temporary folder, not into the repository's build/
-os.environ.setdefault("RAILCOSIM_BUILD", tempfile.mkdtemp(prefix="railcosim-test-build-"))
+# units that commands build on demand go to a temporary folder, not into the repository's build/, removed when the
+# process that made it ends (pytest-xdist's workers inherit the controller's, which ends last). One that the caller
+# names in RAILCOSIM_BUILD is theirs and stays. (Made only where none is named: each worker made an empty one.)
+if "RAILCOSIM_BUILD" not in os.environ:
+    os.environ["RAILCOSIM_BUILD"] = tempfile.mkdtemp(prefix="railcosim-test-build-")
+    atexit.register(shutil.rmtree, os.environ["RAILCOSIM_BUILD"], True)
 
 from railcosim.fmi.build import build_unit
 

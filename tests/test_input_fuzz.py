@@ -24,8 +24,10 @@ and the command that replays it.
 
 from __future__ import annotations
 
+import atexit
 import importlib.util
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -44,7 +46,9 @@ _spec.loader.exec_module(fuzz)
 try:
     from hypothesis.configuration import set_hypothesis_home_dir
 
-    set_hypothesis_home_dir(tempfile.mkdtemp(prefix="railcosim-hypothesis-"))
+    _HOME = tempfile.mkdtemp(prefix="railcosim-hypothesis-")
+    set_hypothesis_home_dir(_HOME)
+    atexit.register(shutil.rmtree, _HOME, True)
 except ImportError:  # pragma: no cover
     pass
 

@@ -117,7 +117,8 @@ def test_evaluations_on_a_dask_local_cluster_match_the_serial_ones_and_are_cache
 
     scenario = scenarios_dir() / "straight-80kmh.toml"
     genomes = [encode(40, 220, 40), encode(80, 40, 10)]
-    serial = Evaluator(scenario, SHORT)(genomes[:1])
+    with Evaluator(scenario, SHORT) as evaluate:
+        serial = evaluate(genomes[:1])
     cache = FitnessCache(tmp_path / "fitness.sqlite", context_key(scenario, SHORT))
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
@@ -263,6 +264,31 @@ def test_a_crashing_evaluation_is_recorded_not_fatal(tmp_path, monkeypatch):
 
     kept = {e.directory for e in units._UNPACKED.values()}  # this process's own, reused, removed at its exit
     assert [p for p in private.iterdir() if p not in kept] == []
+
+
+def test_an_evaluator_that_a_script_leaves_open_leaves_no_folder(tmp_path):
+    """A script that uses an Evaluator without `with` or close(): its workers' temporary folder is removed when
+    the Evaluator is dropped, and at the script's exit where it is not."""
+    private = tmp_path / "tmpdir"
+    private.mkdir()
+    script = f"""
+import gc, os
+from railcosim.optimization.evaluation import Evaluator
+from railcosim.optimization.genome import encode
+from railcosim.common.paths import scenarios_dir
+dropped = Evaluator(scenarios_dir() / "straight-80kmh.toml", {SHORT!r})
+assert "error" not in dropped([encode(40, 220, 40)])[encode(40, 220, 40)]
+folder = dropped._tmp
+del dropped
+gc.collect()
+assert not os.path.exists(folder), folder
+kept = Evaluator(scenarios_dir() / "straight-80kmh.toml", {SHORT!r})
+assert "error" not in kept([encode(80, 40, 10)])[encode(80, 40, 10)]
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600,
+                          env={**os.environ, "TMPDIR": str(private)})
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in private.iterdir()) == []
 
 
 def test_a_swapped_air_spring_is_said_to_be_left_out_of_the_evaluations(tmp_path, caplog):

@@ -26,6 +26,7 @@ import shutil
 import sqlite3
 import tempfile
 import time
+import weakref
 from pathlib import Path
 
 from railcosim.optimization.genome import decode
@@ -265,6 +266,8 @@ class Evaluator:
             os.environ.setdefault(var, "1")
         if self._tmp is None:
             self._tmp = tempfile.mkdtemp(prefix="railcosim-workers-")
+            # a script that drops its Evaluator without close(): the folder goes with it, or at the exit
+            weakref.finalize(self, shutil.rmtree, self._tmp, True)
         pool = ProcessPoolExecutor(max_workers=max(1, workers or self.workers),
                                    mp_context=multiprocessing.get_context("spawn"), initializer=_receive,
                                    initargs=(self._files, self._tmp))
