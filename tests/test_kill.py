@@ -108,20 +108,14 @@ def test_a_command_killed_while_writing_takes_its_work_with_it(tmp_path):
 
 def lock_freed(path: Path, within_s: float) -> bool:
     """Whether the flock on *path* is free within *within_s*: all the processes that held it have ended."""
-    import fcntl
+    from railcosim.common.supervise import lock_is_free
 
     deadline = time.monotonic() + within_s
-    while True:
-        fd = os.open(path, os.O_RDONLY)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            return True
-        except OSError:
-            if time.monotonic() > deadline:
-                return False
-        finally:
-            os.close(fd)
+    while not lock_is_free(path):
+        if time.monotonic() > deadline:
+            return False
         time.sleep(0.05)
+    return True
 
 
 def test_the_next_run_removes_the_private_folder_of_a_killed_one_not_of_a_live_one(tmp_path):

@@ -311,6 +311,22 @@ def _ended(status: int) -> None:
 
 PRIVATE_PREFIX = "railcosim-run-"
 _HELD = ".held"  # in a run's private folder: locked (flock) while the run's processes live
+_HOLDS: dict[str, int] = {}  # private folder -> its lock file, open while the run lasts
+
+
+def lock_is_free(path: str | os.PathLike) -> bool:
+    """Whether no process holds the flock on the file *path* (taken and freed at once to find out); OSError where
+    the file cannot be opened."""
+    import fcntl
+
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)  # a lock taken is freed with it
 
 
 def _private_folder() -> str:
@@ -319,34 +335,28 @@ def _private_folder() -> str:
     killed with SIGKILL, which nothing of theirs could remove, are removed here first: those whose lock is free."""
     import fcntl
 
-    root = Path(tempfile.gettempdir())
-    for folder in root.glob(PRIVATE_PREFIX + "*"):
+    for entry in os.scandir(tempfile.gettempdir()):
+        if not entry.name.startswith(PRIVATE_PREFIX):
+            continue
         try:
-            fd = os.open(folder / _HELD, os.O_RDONLY)
+            free = lock_is_free(os.path.join(entry.path, _HELD))
         except OSError:  # no lock file: a folder being made (its lock comes whole, below), or not one of ours
             continue
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:  # held: a run is on
-            continue
-        finally:
-            os.close(fd)  # a lock taken is freed with it
-        shutil.rmtree(folder, ignore_errors=True)
+        if free:  # else held: a run is on
+            shutil.rmtree(entry.path, ignore_errors=True)
     private = tempfile.mkdtemp(prefix=PRIVATE_PREFIX)
     # the lock file appears locked: made and locked under another name, then renamed
-    fd = os.open(os.path.join(private, _HELD + ".new"), os.O_WRONLY | os.O_CREAT, 0o600)
+    held, making = os.path.join(private, _HELD), os.path.join(private, _HELD + ".new")
+    fd = os.open(making, os.O_WRONLY | os.O_CREAT, 0o600)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)
     except OSError:  # a file system without locks: no lock file, and a folder no later run removes
         os.close(fd)
-        os.unlink(os.path.join(private, _HELD + ".new"))
+        os.unlink(making)
         return private
-    os.rename(os.path.join(private, _HELD + ".new"), os.path.join(private, _HELD))
-    _HOLDS[private] = fd  # open while the run lasts: its forked children inherit it
+    os.rename(making, held)
+    _HOLDS[private] = fd  # its forked children inherit it
     return private
-
-
-_HOLDS: dict[str, int] = {}
 
 
 def run_supervised(work: Callable[[], int], command: str, out: Path | None = None,

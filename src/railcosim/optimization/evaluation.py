@@ -266,8 +266,8 @@ class Evaluator:
             os.environ.setdefault(var, "1")
         if self._tmp is None:
             self._tmp = tempfile.mkdtemp(prefix="railcosim-workers-")
-            # a script that drops its Evaluator without close(): the folder goes with it, or at the exit
-            weakref.finalize(self, shutil.rmtree, self._tmp, True)
+            # removed by close(), or, where a script drops its Evaluator without it, with the Evaluator or at the exit
+            self._remove_tmp = weakref.finalize(self, shutil.rmtree, self._tmp, True)
         pool = ProcessPoolExecutor(max_workers=max(1, workers or self.workers),
                                    mp_context=multiprocessing.get_context("spawn"), initializer=_receive,
                                    initargs=(self._files, self._tmp))
@@ -295,7 +295,7 @@ class Evaluator:
             self._pool.shutdown()
             self._pool = None
         if self._tmp is not None:
-            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._remove_tmp()
             self._tmp = None
 
     def __enter__(self) -> "Evaluator":
